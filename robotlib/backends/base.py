@@ -1,0 +1,63 @@
+"""The backend interface a controller drives: joints, limits, targets, measurements, stepping.
+
+The wrapper pattern of the thesis (4.2): the same controller runs on the PyBullet robot, on the
+ideal kinematic robot used in tests, and one day on a real robot.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robotlib.robots import Arm
+
+
+@dataclass(frozen=True)
+class CommandReport:
+    """What a backend did with a command: the targets it accepted and which it clamped."""
+
+    accepted: NDArray[np.float64]  # radians, after clamping to the limits
+    clamped: tuple[str, ...]  # names of the joints whose command was outside the limits
+
+
+class RobotBackend(ABC):
+    """One arm of one robot, position-controlled."""
+
+    def __init__(self, arm: Arm, max_speed_rad_s: float | None = None) -> None:
+        self.arm = arm
+        self.joint_names = arm.joint_names
+        self.limits = arm.limits
+        # the joint speed limit: the description's, or a lower one the user asks for
+        speeds = arm.velocity_limits
+        self.max_speed_rad_s = (speeds if max_speed_rad_s is None
+                                else np.minimum(speeds, max_speed_rad_s))
+        self.time_s = 0.0
+
+    def command(self, targets: ArrayLike) -> CommandReport:
+        """Set the joint position targets (radians); out-of-limit targets are clamped."""
+        accepted, clamped = self.arm.clamp(targets)
+        self._set_targets(accepted)
+        return CommandReport(accepted=accepted, clamped=tuple(
+            n for n, c in zip(self.joint_names, clamped, strict=True) if c))
+
+    @abstractmethod
+    def _set_targets(self, targets: NDArray[np.float64]) -> None: ...
+
+    @abstractmethod
+    def measured(self) -> NDArray[np.float64]:
+        """The joints' measured positions (radians)."""
+
+    @abstractmethod
+    def step(self, dt_s: float) -> None:
+        """Advance the robot by dt seconds."""
+
+    def reset(self, q: ArrayLike) -> None:
+        """Put the arm at q at once (set-up, not motion)."""
+        accepted, _ = self.arm.clamp(q)
+        self._reset(accepted)
+
+    @abstractmethod
+    def _reset(self, q: NDArray[np.float64]) -> None: ...

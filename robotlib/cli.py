@@ -1,0 +1,49 @@
+"""The `robotlib` command: discovers the sub-commands in `robotlib.commands` and runs one.
+
+Exit codes: 0 done, 2 bad input (one line on stderr, no traceback), 1 runtime failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from robotlib import commands
+from robotlib.errors import BadInput, RuntimeFailure
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # argparse's own errors are bad input too
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="robotlib", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{info.name}")
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except BadInput as exc:
+        print(f"robotlib: error: {exc}", file=sys.stderr)
+        return 2
+    except (RuntimeFailure, OSError) as exc:
+        print(f"robotlib: failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("robotlib: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

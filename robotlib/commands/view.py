@@ -1,0 +1,43 @@
+"""`robotlib view`: render the robot's camera view of the default scene to a PNG."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from robotlib.errors import BadInput
+
+
+def _angles(text: str) -> np.ndarray:
+    try:
+        values = np.radians([float(v) for v in text.split(",")])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected four numbers in degrees, got {text!r}")
+    if values.shape != (4,) or not np.all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f"expected four finite numbers in degrees, got {text!r}")
+    return values
+
+
+def register(sub) -> None:
+    p = sub.add_parser("view", help="render the robot's camera view of the default scene",
+                       description=__doc__)
+    p.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    p.add_argument("--robot", choices=("nao", "nao-v5"), default="nao")
+    p.add_argument("--demonstrator-joints", type=_angles, default=np.radians([0, 0, 0, 0]),
+                   metavar="E,F,T,ELBOW",
+                   help="the demonstrator's shoulder elevation, flexion, twist and elbow, "
+                        "degrees (default: the registration pose, arm stretched out)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from robotlib.backends.scene import Scene
+    from robotlib.sim.views import save_camera_view
+
+    if args.out.suffix.lower() != ".png":
+        raise BadInput(f"--out must be a .png file, got {args.out}")
+    summary = save_camera_view(args.out, Scene(robot=args.robot), args.demonstrator_joints)
+    print(summary)
+    return 0

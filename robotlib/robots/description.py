@@ -1,0 +1,251 @@
+"""Robot descriptions as data: joints, links, arms, cameras, markers and visual shapes.
+
+A description is read from a TOML file in `robotlib/robots/data/` (one per robot). Everything
+else is derived from it: the forward model (`robotlib.robots.kinematics`), the URDFs in
+`sim_models/` and the PyBullet world. A joint's origin is given either as URDF-style `xyz` +
+`rpy` (metres, radians, fixed-axis roll-pitch-yaw) or as a Denavit–Hartenberg row `dh` in
+Tekkotsu's convention (θ deg, d mm, α deg, r mm; see `dh_origin`).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.errors import BadInput
+
+DATA_DIR = Path(__file__).with_name("data")
+
+
+def rpy_matrix(rpy: tuple[float, float, float]) -> NDArray[np.float64]:
+    """URDF fixed-axis roll-pitch-yaw (radians) -> rotation matrix ``Rz(y) @ Ry(p) @ Rx(r)``."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
+                              math.cos(y), math.sin(y))
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])
+
+
+def matrix_rpy(rot: NDArray[np.float64]) -> tuple[float, float, float]:
+    """Rotation matrix -> URDF roll-pitch-yaw (radians); the inverse of `rpy_matrix`."""
+    sp = -float(np.clip(rot[2, 0], -1.0, 1.0))
+    p = math.asin(sp)
+    if abs(sp) < 1.0 - 1e-12:
+        r = math.atan2(rot[2, 1], rot[2, 2])
+        y = math.atan2(rot[1, 0], rot[0, 0])
+    else:  # gimbal lock: put all of the remaining rotation in yaw
+        r = 0.0
+        y = math.atan2(-rot[0, 1], rot[1, 1])
+    return (r, p, y)
+
+
+def dh_origin(theta_deg: float, d_mm: float, alpha_deg: float, r_mm: float) -> NDArray:
+    """A Tekkotsu Denavit–Hartenberg row -> the 4x4 joint origin in its parent joint's frame.
+
+    Tekkotsu's `.kin` files place each joint frame from its parent's by
+    ``Rz(θ) · Tz(d) · Tx(r) · Rx(α)``; the joint then turns about its own z axis. That is the
+    URDF picture exactly (a fixed origin in the parent, then a rotation about the axis), so a
+    DH row becomes a URDF origin with axis (0, 0, 1).
+    """
+    th, al = math.radians(theta_deg), math.radians(alpha_deg)
+    ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(al), math.sin(al)
+    t = np.eye(4)
+    t[:3, :3] = [[ct, -st * ca, st * sa], [st, ct * ca, -ct * sa], [0.0, sa, ca]]
+    t[:3, 3] = [r_mm * ct / 1000.0, r_mm * st / 1000.0, d_mm / 1000.0]
+    return t
+
+
+@dataclass(frozen=True)
+class Visual:
+    """A visual shape attached to a link (metres); rendered by the world, written to URDFs."""
+
+    shape: str  # "box" | "sphere" | "cylinder" (cylinders along their local z)
+    size: tuple[float, ...]  # box: (x, y, z); sphere: (radius,); cylinder: (radius, length)
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One joint: its origin in the parent link, its axis and its limits (radians)."""
+
+    name: str
+    type: str  # "revolute" | "fixed"
+    parent: str
+    child: str
+    origin: NDArray[np.float64]  # 4x4, child joint frame in the parent link frame
+    axis: tuple[float, float, float]
+    lower: float
+    upper: float
+    velocity: float  # rad/s
+    thesis_lower: float | None = None  # the thesis's tables (4.1-4.3), radians, where given
+    thesis_upper: float | None = None
+
+
+@dataclass(frozen=True)
+class Marker:
+    """A coloured marker sphere on a link; ``role`` names the arm point it shows."""
+
+    role: str  # "shoulder" | "elbow" | "wrist"
+    arm: str
+    link: str
+    colour: str  # a colour-class name: "green", "red", "yellow", ...
+    radius_m: float
+    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """A camera fixed to a link. The link frame looks along its +x, with y left and z up."""
+
+    name: str
+    link: str
+    width_px: int
+    height_px: int
+    hfov_deg: float
+    vfov_deg: float
+    fps: float
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """A two-segment limb: its joints and the links whose origins are its points."""
+
+    name: str
+    joints: tuple[str, ...]
+    points: dict[str, str]  # role ("shoulder", "elbow", "wrist", "hand") -> link name
+    labels: tuple[str, ...] = ()  # the thesis's names for the joints (e.g. J1, J2, J3)
+
+
+@dataclass(frozen=True)
+class Description:
+    """A whole robot: links (with visuals), joints in tree order, arms, cameras, markers."""
+
+    name: str
+    aliases: tuple[str, ...]
+    title: str
+    source: str
+    base_link: str
+    joints: tuple[Joint, ...]
+    visuals: dict[str, tuple[Visual, ...]]
+    arms: dict[str, ArmSpec]
+    cameras: dict[str, CameraSpec]
+    markers: tuple[Marker, ...]
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def links(self) -> tuple[str, ...]:
+        return (self.base_link, *(j.child for j in self.joints))
+
+    def joint(self, name: str) -> Joint:
+        for j in self.joints:
+            if j.name == name:
+                return j
+        raise BadInput(f"{self.name} has no joint {name!r}; its joints are "
+                       f"{', '.join(j.name for j in self.joints if j.type != 'fixed')}")
+
+
+def _vec(values, n: int, what: str) -> tuple[float, ...]:
+    values = tuple(float(v) for v in values)
+    if len(values) != n:
+        raise BadInput(f"{what}: expected {n} numbers, got {len(values)}")
+    return values
+
+
+def _joint(raw: dict, robot: str) -> Joint:
+    name = raw["name"]
+    where = f"{robot} joint {name}"
+    if "dh" in raw:
+        origin = dh_origin(*_vec(raw["dh"], 4, f"{where} dh"))
+        axis = (0.0, 0.0, 1.0)
+    else:
+        origin = np.eye(4)
+        origin[:3, :3] = rpy_matrix(_vec(raw.get("rpy", (0, 0, 0)), 3, f"{where} rpy"))
+        origin[:3, 3] = _vec(raw.get("xyz", (0, 0, 0)), 3, f"{where} xyz")
+        axis = _vec(raw.get("axis", (0, 0, 1)), 3, f"{where} axis")
+    jtype = raw.get("type", "revolute")
+    deg = raw.get("limits_deg")
+    lower, upper = (math.radians(v) for v in deg) if deg else raw.get("limits", (0.0, 0.0))
+    thesis = raw.get("thesis_limits_deg")
+    return Joint(
+        name=name, type=jtype, parent=raw["parent"], child=raw["child"], origin=origin,
+        axis=axis, lower=float(lower), upper=float(upper),
+        velocity=float(raw.get("velocity", 0.0)),
+        thesis_lower=math.radians(thesis[0]) if thesis else None,
+        thesis_upper=math.radians(thesis[1]) if thesis else None,
+    )
+
+
+def _visual(raw: dict) -> Visual:
+    return Visual(shape=raw["shape"], size=tuple(float(v) for v in raw["size"]),
+                  xyz=_vec(raw.get("xyz", (0, 0, 0)), 3, "visual xyz"),
+                  rpy=_vec(raw.get("rpy", (0, 0, 0)), 3, "visual rpy"),
+                  rgba=_vec(raw.get("rgba", (0.7, 0.7, 0.7, 1.0)), 4, "visual rgba"))
+
+
+def parse_description(raw: dict) -> Description:
+    """Build a `Description` from the parsed TOML tables; checks that the tree is connected."""
+    name = raw["name"]
+    joints = tuple(_joint(j, name) for j in raw.get("joint", []))
+    known = {raw["base_link"]}
+    for j in joints:
+        if j.parent not in known:
+            raise BadInput(f"{name}: joint {j.name} hangs from unknown link {j.parent!r} "
+                           "(joints must be listed parents first)")
+        known.add(j.child)
+    visuals = {link: tuple(_visual(v) for v in vs) for link, vs in raw.get("visual", {}).items()}
+    arms = {
+        arm_name: ArmSpec(name=arm_name, joints=tuple(a["joints"]),
+                          points=dict(a["points"]), labels=tuple(a.get("labels", ())))
+        for arm_name, a in raw.get("arm", {}).items()
+    }
+    cameras = {
+        cam_name: CameraSpec(name=cam_name, link=c["link"], width_px=int(c["width_px"]),
+                             height_px=int(c["height_px"]), hfov_deg=float(c["hfov_deg"]),
+                             vfov_deg=float(c["vfov_deg"]), fps=float(c["fps"]))
+        for cam_name, c in raw.get("camera", {}).items()
+    }
+    markers = tuple(
+        Marker(role=m["role"], arm=m["arm"], link=m["link"], colour=m["colour"],
+               radius_m=float(m["radius_m"]), xyz=_vec(m.get("xyz", (0, 0, 0)), 3, "marker"))
+        for m in raw.get("marker", [])
+    )
+    for link in [*visuals, *(m.link for m in markers), *(c.link for c in cameras.values()),
+                 *(p for a in arms.values() for p in a.points.values())]:
+        if link not in known:
+            raise BadInput(f"{name}: unknown link {link!r}")
+    return Description(
+        name=name, aliases=tuple(raw.get("aliases", ())), title=raw.get("title", name),
+        source=raw.get("source", ""), base_link=raw["base_link"], joints=joints,
+        visuals=visuals, arms=arms, cameras=cameras, markers=markers,
+        extra=dict(raw.get("extra", {})),
+    )
+
+
+def available() -> dict[str, Path]:
+    """Robot name or alias -> description file."""
+    out: dict[str, Path] = {}
+    for path in sorted(DATA_DIR.glob("*.toml")):
+        with path.open("rb") as f:
+            raw = tomllib.load(f)
+        for key in (raw["name"], *raw.get("aliases", ())):
+            out[key] = path
+    return out
+
+
+def load_description(name: str) -> Description:
+    """Load the description of a robot by name or alias (e.g. "nao", "aibo-ers7")."""
+    files = available()
+    if name not in files:
+        raise BadInput(f"unknown robot {name!r}; known robots: {', '.join(sorted(files))}")
+    with files[name].open("rb") as f:
+        return parse_description(tomllib.load(f))

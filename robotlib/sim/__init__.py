@@ -1,0 +1,1 @@
+"""Simulation jobs built on the PyBullet world through `robotlib.backends`."""
