@@ -75,11 +75,18 @@ def projection_matrix(hfov_deg: float, vfov_deg: float, width_px: int, height_px
 class World:
     """The PyBullet scene. Use as a context manager, or call `close()`."""
 
-    def __init__(self, scene: Scene = DEFAULT_SCENE, with_demonstrator: bool = True) -> None:
-        self.scene = scene
+    def __init__(self, scene: Scene | None = DEFAULT_SCENE, with_demonstrator: bool = True
+                 ) -> None:
+        """Build `scene` (the default scene of DESIGN.md §5); ``scene=None`` gives an empty
+        world (floor and backdrop only) to which `add_body` adds robots anywhere."""
         self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self.client.setGravity(0, 0, 0)  # kinematic puppets and position-held arms
         self.bodies: dict[str, Body] = {}
+        if scene is None:
+            self.scene = Scene()
+            self._add_backdrop()
+            return
+        self.scene = scene
         self.robot = self.add_body("robot", load_robot(scene.robot), (0.0, 0.0, 0.0))
         self.set_joints("robot", {"HeadYaw": scene.head_yaw_rad,
                                   "HeadPitch": scene.head_pitch_rad})
@@ -100,8 +107,11 @@ class World:
         self._load_urdf("board", tuple(self.robot_board_origin), scale=0.35)
 
     # --- set-up -------------------------------------------------------------------------
-    def _load_urdf(self, name: str, xyz: tuple[float, float, float], scale: float = 1.0) -> int:
-        return self.client.loadURDF(str(urdf_path(name)), basePosition=xyz, useFixedBase=True,
+    def _load_urdf(self, name: str, xyz: tuple[float, float, float], scale: float = 1.0,
+                   yaw_rad: float = 0.0) -> int:
+        orn = self.client.getQuaternionFromEuler([0.0, 0.0, yaw_rad])
+        return self.client.loadURDF(str(urdf_path(name)), basePosition=xyz,
+                                    baseOrientation=orn, useFixedBase=True,
                                     globalScaling=scale)
 
     def _add_backdrop(self) -> None:
@@ -114,9 +124,11 @@ class World:
                                    rgbaColor=[0.78, 0.76, 0.7, 1])
         c.createMultiBody(baseVisualShapeIndex=wall, basePosition=[s.wall_x_m, 0, 0.5])
 
-    def add_body(self, key: str, robot: Robot, xyz: tuple[float, float, float]) -> Body:
+    def add_body(self, key: str, robot: Robot, xyz: tuple[float, float, float],
+                 yaw_rad: float = 0.0) -> Body:
+        """Load a robot's URDF with its base at xyz (V), turned by yaw about z."""
         name = robot.name
-        uid = self._load_urdf(name, xyz)
+        uid = self._load_urdf(name, xyz, yaw_rad=yaw_rad)
         joint_index, link_index = {}, {robot.description.base_link: -1}
         for i in range(self.client.getNumJoints(uid)):
             info = self.client.getJointInfo(uid, i)
