@@ -1,0 +1,141 @@
+"""The demonstrator's motion sources: recorded human motion and scripted figures (DESIGN.md §5).
+
+A recording (TRC, BVH or C3D) is read into named point trajectories; the right shoulder, elbow
+and wrist and the body-frame points are found by role; the arm directions are expressed in the
+performer's body frame (x forward, y left, z up) and resampled to the camera's rate. A scripted
+figure (`make_figure`) gives the same `ArmMotion` record from two-segment inverse kinematics.
+`with_registration` prepends the stretched-arm frames that perception registers on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+from robotlib.motion.body_frame import arm_directions_in_body, body_axes
+from robotlib.motion.bvh import parse_bvh, read_bvh
+from robotlib.motion.c3d import parse_c3d, read_c3d, write_c3d
+from robotlib.motion.figures import (
+    FIGURES,
+    ArmGeometry,
+    Board,
+    FigureSpec,
+    figure_path,
+    make_figure,
+    parse_figure_spec,
+    two_segment_ik,
+)
+from robotlib.motion.records import ArmMotion, PointTrajectories
+from robotlib.motion.registration import REGISTRATION_FRAMES, slerp, with_registration
+from robotlib.motion.resample import (
+    DEFAULT_FPS,
+    DEFAULT_MAX_GAP_S,
+    DEFAULT_MIN_VALID_FRACTION,
+    resample_directions,
+)
+from robotlib.motion.roles import ROLES, RoleMap, parse_role_spec, resolve_roles, role_points
+from robotlib.motion.trc import parse_trc, read_trc
+from vision.errors import BadInput
+
+READERS = {".trc": read_trc, ".bvh": read_bvh, ".c3d": read_c3d}
+
+
+def read_points(path: str | Path) -> PointTrajectories:
+    """Read a motion file's named point trajectories, choosing the reader by extension."""
+    ext = Path(path).suffix.lower()
+    if ext not in READERS:
+        raise BadInput(
+            f"{path}: unknown motion file type {ext or '(none)'!r}; "
+            f"supported: {', '.join(READERS)}"
+        )
+    return READERS[ext](path)
+
+
+def arm_motion_from_points(
+    traj: PointTrajectories,
+    markers: Mapping[str, str] | str | None = None,
+    fps: float = DEFAULT_FPS,
+    *,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+    min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
+) -> ArmMotion:
+    """Point trajectories -> body-frame arm directions resampled to ``fps``."""
+    roles = resolve_roles(traj.names, markers, source=traj.source)
+    pts = role_points(traj, roles)
+    upper, lower = arm_directions_in_body(**pts)
+    times, upper, lower, gap_filled = resample_directions(
+        traj.times_s,
+        upper,
+        lower,
+        fps,
+        max_gap_s=max_gap_s,
+        min_valid_fraction=min_valid_fraction,
+        source=traj.source,
+    )
+    return ArmMotion(
+        times,
+        upper,
+        lower,
+        f"{traj.source} [{roles.describe()}]",
+        float(fps),
+        gap_filled=gap_filled,
+    )
+
+
+def load_motion(
+    path: str | Path,
+    markers: Mapping[str, str] | str | None = None,
+    fps: float = DEFAULT_FPS,
+    *,
+    max_gap_s: float = DEFAULT_MAX_GAP_S,
+    min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
+) -> ArmMotion:
+    """Load a recorded motion (.trc, .bvh, .c3d) as an `ArmMotion` at ``fps``.
+
+    ``markers`` overrides role names: a mapping or a ``"ROLE=NAME,..."`` string (roles:
+    right_shoulder, right_elbow, right_wrist, left_shoulder, pelvis).
+    """
+    return arm_motion_from_points(
+        read_points(path),
+        markers,
+        fps,
+        max_gap_s=max_gap_s,
+        min_valid_fraction=min_valid_fraction,
+    )
+
+
+__all__ = [
+    "DEFAULT_FPS",
+    "FIGURES",
+    "READERS",
+    "REGISTRATION_FRAMES",
+    "ROLES",
+    "ArmGeometry",
+    "ArmMotion",
+    "Board",
+    "FigureSpec",
+    "PointTrajectories",
+    "RoleMap",
+    "arm_directions_in_body",
+    "arm_motion_from_points",
+    "body_axes",
+    "figure_path",
+    "load_motion",
+    "make_figure",
+    "parse_bvh",
+    "parse_c3d",
+    "parse_figure_spec",
+    "parse_role_spec",
+    "parse_trc",
+    "read_bvh",
+    "read_c3d",
+    "read_points",
+    "read_trc",
+    "resample_directions",
+    "resolve_roles",
+    "role_points",
+    "slerp",
+    "two_segment_ik",
+    "with_registration",
+    "write_c3d",
+]

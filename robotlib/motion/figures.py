@@ -1,0 +1,248 @@
+"""Scripted figures for the demonstrator: a wrist path on the board and the arm that draws it.
+
+The figures are the thesis's (section 4.6.3, Figs. 4.23-4.28): a horizontal line, a vertical
+line and a circle drawn by the right hand on a board. The board is a vertical plane in front of
+the demonstrator, to their front right; its 2-D coordinates are u (to the demonstrator's
+right, which is also right in the robot's image since both look along +x) and v (up).
+
+The arm directions come from two-segment inverse kinematics: with the shoulder-wrist distance d,
+the law of cosines gives the angle between the upper arm and the shoulder-wrist axis, and the
+elbow's place on its circle about that axis is the swivel angle (0 = hanging straight down,
+positive = rotated outwards, to the demonstrator's right). This is the usual analytic
+redundancy parameter of a 7-DoF human arm (e.g. Tolani, Goswami and Badler, "Real-time inverse
+kinematics techniques for anthropomorphic limbs", Graphical Models 62, 2000).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robotlib.motion.records import ArmMotion
+from robotlib.motion.resample import DEFAULT_FPS, check_fps
+from vision.errors import BadInput
+
+FIGURES: tuple[str, ...] = ("hline", "vline", "circle")
+
+
+@dataclass(frozen=True)
+class Board:
+    """Where the board is, relative to the right shoulder, in the body frame (x fwd, y left, z up).
+
+    The defaults put the drawing area ahead of the shoulder, to its right and a little below
+    it, so that from behind (the robot's view) the elbow hangs out to the right of the torso
+    and the forearm and upper arm never fold onto one another in the image. They were chosen on
+    a grid (board distance, origin, swivel) for the default 0.20 m figures: every segment then
+    shows at least about 3/4 of its length from behind, elbow and wrist stay right of the
+    shoulder, and the image angle between the segments stays within 25..155 degrees
+    (tests/test_motion_figures.py checks this).
+    """
+
+    distance_m: float = 0.20  # the board plane is x = distance_m ahead of the right shoulder
+    origin_y_m: float = -0.30  # board origin (u = v = 0): this far to the left (+) / right (-)
+    origin_z_m: float = 0.0  # and this far above (+) / below (-) the shoulder
+
+    def to_body(self, uv_m: ArrayLike) -> NDArray[np.float64]:
+        """Board points (..., 2) -> body-frame points (..., 3) relative to the right shoulder."""
+        uv = np.asarray(uv_m, dtype=float)
+        return np.stack(
+            [
+                np.full(uv.shape[:-1], self.distance_m),
+                self.origin_y_m - uv[..., 0],
+                self.origin_z_m + uv[..., 1],
+            ],
+            axis=-1,
+        )
+
+
+@dataclass(frozen=True)
+class ArmGeometry:
+    """The demonstrator puppet's right arm (DESIGN.md §5)."""
+
+    upper_arm_m: float = 0.30  # shoulder to elbow
+    forearm_m: float = 0.27  # elbow to wrist
+    swivel_deg: float = 15.0  # elbow about the shoulder-wrist axis: 0 down, + outwards (right)
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One scripted figure.
+
+    Give either ``speed_m_s`` (wrist speed along the path) or ``duration_s``; the default is
+    0.10 m/s. ``tremor_m`` is the standard deviation of independent in-plane wrist jitter per
+    frame, drawn from ``seed``.
+    """
+
+    kind: str
+    size_m: float = 0.20  # line length, or circle diameter
+    centre_m: tuple[float, float] = (0.0, 0.0)  # figure centre on the board (u, v)
+    speed_m_s: float | None = None
+    duration_s: float | None = None
+    tremor_m: float = 0.0
+    clockwise: bool = False  # circles, as seen from behind (by the robot and the demonstrator)
+    start_deg: float = 90.0  # circles: where they start, 0 = rightmost point, 90 = top
+    seed: int | np.random.Generator = field(default=0, compare=False)
+
+
+_DEFAULT_SPEED_M_S = 0.10
+
+
+def _positive(name: str, value: float) -> float:
+    value = float(value)
+    if not (np.isfinite(value) and value > 0):
+        raise BadInput(f"{name} must be a positive number, got {value}")
+    return value
+
+
+def figure_path(spec: FigureSpec, fps: float = DEFAULT_FPS) -> NDArray[np.float64]:
+    """The wrist path on the board (N, 2), metres, one point per frame at ``fps``."""
+    fps = check_fps(fps)
+    if spec.kind not in FIGURES:
+        raise BadInput(f"unknown figure {spec.kind!r}; figures are {', '.join(FIGURES)}")
+    size = _positive("the figure size", spec.size_m)
+    cu, cv = (float(c) for c in spec.centre_m)
+    if not (np.isfinite(cu) and np.isfinite(cv)):
+        raise BadInput(f"the figure centre must be finite, got {spec.centre_m}")
+    length = np.pi * size if spec.kind == "circle" else size
+    if spec.speed_m_s is not None and spec.duration_s is not None:
+        raise BadInput("give the figure's speed or its duration, not both")
+    if spec.duration_s is not None:
+        duration = _positive("the duration", spec.duration_s)
+    else:
+        speed = _DEFAULT_SPEED_M_S if spec.speed_m_s is None else spec.speed_m_s
+        duration = length / _positive("the speed", speed)
+    n = max(2, int(round(duration * fps)) + 1)
+    s = np.linspace(0.0, 1.0, n)
+    if spec.kind == "hline":
+        uv = np.stack([cu - size / 2 + size * s, np.full(n, cv)], axis=1)
+    elif spec.kind == "vline":
+        uv = np.stack([np.full(n, cu), cv + size / 2 - size * s], axis=1)
+    else:
+        sign = -1.0 if spec.clockwise else 1.0
+        theta = np.radians(spec.start_deg) + sign * 2.0 * np.pi * s
+        uv = np.stack([cu + size / 2 * np.cos(theta), cv + size / 2 * np.sin(theta)], axis=1)
+    tremor = float(spec.tremor_m)
+    if not (np.isfinite(tremor) and tremor >= 0):
+        raise BadInput(f"the tremor amplitude must be >= 0, got {tremor}")
+    if tremor > 0:
+        rng = np.random.default_rng(spec.seed)
+        uv = uv + rng.normal(0.0, tremor, size=uv.shape)
+    return uv
+
+
+def two_segment_ik(
+    wrist_m: ArrayLike, geometry: ArmGeometry = ArmGeometry()
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Unit upper-arm and forearm directions (each (N, 3)) that put the wrist at ``wrist_m``.
+
+    ``wrist_m`` (N, 3) is relative to the shoulder, in the body frame. The elbow lies on the
+    circle of points at ``upper_arm_m`` from the shoulder and ``forearm_m`` from the wrist; the
+    swivel angle picks its place, measured from the lowest point of the circle towards the
+    demonstrator's right.
+
+    Raises
+    ------
+    BadInput
+        A target farther than the arm's reach or closer than |upper - forearm|.
+    """
+    l1 = _positive("the upper-arm length", geometry.upper_arm_m)
+    l2 = _positive("the forearm length", geometry.forearm_m)
+    w = np.atleast_2d(np.asarray(wrist_m, dtype=float))
+    if w.ndim != 2 or w.shape[1] != 3 or not np.all(np.isfinite(w)):
+        raise BadInput(f"wrist targets must be finite (N, 3) points, got shape {w.shape}")
+    d = np.linalg.norm(w, axis=1)
+    bad = np.flatnonzero((d > l1 + l2 + 1e-12) | (d < abs(l1 - l2) - 1e-12) | (d == 0))
+    if bad.size:
+        k = int(bad[0])
+        raise BadInput(
+            f"wrist target {np.round(w[k], 4).tolist()} m is {d[k]:.3f} m from the shoulder, "
+            f"outside the arm's reach [{abs(l1 - l2):.3f}, {l1 + l2:.3f}] m "
+            f"({bad.size} of {len(w)} points unreachable)"
+        )
+    axis = w / d[:, None]
+    down = np.array([0.0, 0.0, -1.0])
+    a = down - (axis @ down)[:, None] * axis
+    na = np.linalg.norm(a, axis=1)
+    # Straight above or below the shoulder the "down" reference is undefined: use "right".
+    right = np.array([0.0, -1.0, 0.0])
+    a_alt = right - (axis @ right)[:, None] * axis
+    a = np.where(na[:, None] > 1e-9, a, a_alt)
+    a /= np.linalg.norm(a, axis=1, keepdims=True)
+    b = np.cross(a, axis)  # a turned a quarter towards the demonstrator's right
+    phi = np.radians(geometry.swivel_deg)
+    normal = np.cos(phi) * a + np.sin(phi) * b
+    cos_alpha = np.clip((l1**2 + d**2 - l2**2) / (2 * l1 * d), -1.0, 1.0)
+    sin_alpha = np.sqrt(1.0 - cos_alpha**2)
+    upper = cos_alpha[:, None] * axis + sin_alpha[:, None] * normal
+    lower = w - l1 * upper
+    lower /= np.linalg.norm(lower, axis=1, keepdims=True)
+    return upper, lower
+
+
+def make_figure(
+    spec: FigureSpec,
+    fps: float = DEFAULT_FPS,
+    board: Board = Board(),
+    geometry: ArmGeometry = ArmGeometry(),
+) -> ArmMotion:
+    """The arm motion that draws ``spec`` on ``board`` at ``fps`` frames per second."""
+    fps = check_fps(fps)
+    uv = figure_path(spec, fps)
+    upper, lower = two_segment_ik(board.to_body(uv), geometry)
+    times = np.arange(len(uv)) / fps
+    source = f"figure:{spec.kind} size={spec.size_m:g}m centre={tuple(spec.centre_m)}"
+    return ArmMotion(times, upper, lower, source, fps, wrist_board_m=uv)
+
+
+_SPEC_KEYS = {
+    "size": "size_m",
+    "speed": "speed_m_s",
+    "duration": "duration_s",
+    "tremor": "tremor_m",
+    "seed": "seed",
+    "u": "u",
+    "v": "v",
+    "clockwise": "clockwise",
+    "start": "start_deg",
+}
+_TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off")
+
+
+def parse_figure_spec(text: str) -> FigureSpec:
+    """Parse ``KIND[:key=value,...]`` (a command-line figure) into a `FigureSpec`.
+
+    Keys: size (m), speed (m/s), duration (s), tremor (m), seed (int), u and v (the centre on
+    the board, m), clockwise (yes/no), start (deg).
+
+    >>> parse_figure_spec("circle:size=0.15,u=0.02,clockwise=yes")
+    FigureSpec(kind='circle', size_m=0.15, centre_m=(0.02, 0.0), speed_m_s=None, \
+duration_s=None, tremor_m=0.0, clockwise=True, start_deg=90.0, seed=0)
+    """
+    kind, _, rest = text.strip().partition(":")
+    kind = kind.strip()
+    if kind not in FIGURES:
+        raise BadInput(f"unknown figure {kind!r}; figures are {', '.join(FIGURES)}")
+    fields: dict[str, object] = {}
+    centre = [0.0, 0.0]
+    for item in filter(None, (i.strip() for i in rest.split(","))):
+        key, sep, value = (p.strip() for p in item.partition("="))
+        if not sep or key not in _SPEC_KEYS:
+            raise BadInput(
+                f"figure option {item!r} is not KEY=VALUE with KEY one of {', '.join(_SPEC_KEYS)}"
+            )
+        if key == "clockwise":
+            if value.lower() not in _TRUE + _FALSE:
+                raise BadInput(f"clockwise must be yes or no, got {value!r}")
+            fields["clockwise"] = value.lower() in _TRUE
+            continue
+        try:
+            number = int(value) if key == "seed" else float(value)
+        except ValueError:
+            raise BadInput(f"figure option {key} needs a number, got {value!r}") from None
+        if key in ("u", "v"):
+            centre["uv".index(key)] = float(number)
+        else:
+            fields[_SPEC_KEYS[key]] = number
+    return FigureSpec(kind, centre_m=(centre[0], centre[1]), **fields)  # type: ignore[arg-type]

@@ -1,0 +1,80 @@
+"""Reader for TRC, the OpenSim marker text format.
+
+Layout (tab-separated): a ``PathFileType`` line; a line of header keys (DataRate, CameraRate,
+NumFrames, NumMarkers, Units, ...) and a line of their values; a ``Frame#  Time  name ...``
+line with each marker name followed by two empty cells; an ``X1 Y1 Z1 ...`` line; then one row
+per frame with the frame number, the time in seconds and X, Y, Z per marker. An empty cell is a
+missing value. Reference: the OpenSim documentation, "Marker (.trc) Files".
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from robotlib.motion._io import read_text, unit_scale
+from robotlib.motion.records import PointTrajectories
+from vision.errors import BadInput
+
+
+def _number(cell: str, what: str, source: str) -> float:
+    try:
+        return float(cell)
+    except ValueError:
+        raise BadInput(f"{source}: {what} is not a number: {cell!r}") from None
+
+
+def parse_trc(text: str, source: str = "TRC") -> PointTrajectories:
+    """Parse the text of a TRC file; positions come back in metres, NaN where missing."""
+    lines = text.splitlines()
+    if len(lines) < 5 or not lines[0].startswith("PathFileType"):
+        raise BadInput(f"{source}: not a TRC file (no PathFileType header)")
+    keys = [k.strip() for k in lines[1].split("\t")]
+    values = [v.strip() for v in lines[2].split("\t")]
+    header = dict(zip(keys, values, strict=False))
+    for key in ("NumFrames", "NumMarkers", "Units", "DataRate"):
+        if not header.get(key):
+            raise BadInput(f"{source}: the TRC header has no {key}")
+    n_frames = int(_number(header["NumFrames"], "NumFrames", source))
+    n_markers = int(_number(header["NumMarkers"], "NumMarkers", source))
+    rate_hz = _number(header["DataRate"], "DataRate", source)
+    scale = unit_scale(header["Units"], source)
+    if not lines[3].startswith("Frame#"):
+        raise BadInput(f"{source}: line 4 should start with Frame#, got {lines[3][:30]!r}")
+    names = tuple(n.strip() for n in lines[3].split("\t")[2:] if n.strip())
+    if len(names) != n_markers:
+        raise BadInput(f"{source}: NumMarkers is {n_markers} but {len(names)} names are listed")
+    width = 2 + 3 * n_markers
+    times, rows = [], []
+    for lineno, line in enumerate(lines[5:], start=6):
+        if not line.strip():
+            continue
+        cells = line.split("\t")
+        while len(cells) > width and not cells[-1].strip():
+            cells.pop()
+        if len(cells) != width:
+            raise BadInput(
+                f"{source}: line {lineno} has {len(cells)} cells, expected {width} "
+                "(frame, time and X/Y/Z per marker); truncated or malformed"
+            )
+        times.append(_number(cells[1], f"the time on line {lineno}", source))
+        rows.append(
+            [
+                _number(c, f"a value on line {lineno}", source) if c.strip() else np.nan
+                for c in cells[2:]
+            ]
+        )
+    if len(rows) != n_frames:
+        raise BadInput(
+            f"{source}: the header says {n_frames} frames but {len(rows)} were read (truncated?)"
+        )
+    if n_frames == 0:
+        raise BadInput(f"{source}: the TRC file has no frames")
+    points = np.asarray(rows, dtype=float).reshape(n_frames, n_markers, 3) * scale
+    return PointTrajectories(np.asarray(times), names, points, rate_hz, source)
+
+
+def read_trc(path: str | Path) -> PointTrajectories:
+    """Read a TRC marker file."""
+    return parse_trc(read_text(path), source=str(path))
