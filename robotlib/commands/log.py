@@ -1,0 +1,92 @@
+"""`robotlib log info|crop`: inspect and crop perception logs (logic in robotlib.log)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from robotlib.errors import BadInput
+from robotlib.log.crop import crop_log, parse_frames
+from robotlib.log.reader import LogInfo, LogReader
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser("log", help="inspect and crop perception logs (MCAP)",
+                                   description=__doc__)
+    sub = parser.add_subparsers(dest="log_command", metavar="LOG_COMMAND",
+                                parser_class=type(parser))
+    sub.required = True
+
+    info = sub.add_parser("info", help="topics, counts, duration, frame size, recovery")
+    info.add_argument("log", type=Path, metavar="LOG")
+    info.add_argument("--json", action="store_true", help="print the summary as JSON")
+    info.add_argument("--plot", type=Path, metavar="PNG",
+                      help="also draw the message timeline per topic, chunks and any cut")
+    info.set_defaults(func=_info)
+
+    crop = sub.add_parser("crop", help="write the messages in a time or frame range to OUT",
+                          description="Times are seconds from the log start, half-open "
+                          "[start, end); frames A:B index the camera topic, B excluded.")
+    crop.add_argument("log", type=Path, metavar="LOG")
+    crop.add_argument("out", type=Path, metavar="OUT")
+    crop.add_argument("--start", type=float, metavar="S", help="seconds from the log start")
+    crop.add_argument("--end", type=float, metavar="S", help="seconds from the log start")
+    crop.add_argument("--frames", metavar="A:B", help="camera frames A (kept) to B (not kept)")
+    crop.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
+    crop.set_defaults(func=_crop)
+
+
+def _summary(info: LogInfo) -> dict[str, object]:
+    return {
+        "path": str(info.path), "bytes": info.file_bytes, "format_version": info.format_version,
+        "library": info.library, "metadata": info.metadata, "messages": info.message_count,
+        "chunks": len(info.chunks), "duration_s": info.duration_s,
+        "frame_size_px": list(info.frame_size_px) if info.frame_size_px else None,
+        "topics": {t.topic: {"count": t.count, "schema": t.schema_name,
+                             "first_s": (t.first_ns - (info.start_ns or 0)) / 1e9,
+                             "last_s": (t.last_ns - (info.start_ns or 0)) / 1e9}
+                   for t in info.topics},
+        "recovered": info.recovered,
+        "recovery": None if info.recovery is None else {
+            "stopped_at_byte": info.recovery.stopped_at_byte,
+            "last_log_time_s": info.recovery.last_log_time_s,
+            "reason": info.recovery.reason},
+    }
+
+
+def _info(args: argparse.Namespace) -> int:
+    with LogReader(args.log) as reader:
+        info = reader.info
+        if args.plot:
+            from robotlib.log.plot import plot_timeline
+
+            plot_timeline(reader, args.plot)
+    if args.json:
+        print(json.dumps(_summary(info), indent=2))
+        return 0
+    size = "-" if info.frame_size_px is None else "x".join(map(str, info.frame_size_px))
+    print(f"log        {info.path}  ({info.file_bytes} bytes, format {info.format_version})")
+    print(f"written by {info.library}")
+    for k, v in sorted(info.metadata.items()):
+        print(f"  {k}: {v}")
+    print(f"duration   {info.duration_s:.3f} s, {info.message_count} messages in "
+          f"{len(info.chunks)} chunks, frames {size} px")
+    width = max((len(t.topic) for t in info.topics), default=5)
+    for t in info.topics:
+        t0 = (t.first_ns - (info.start_ns or 0)) / 1e9
+        t1 = (t.last_ns - (info.start_ns or 0)) / 1e9
+        print(f"  {t.topic:<{width}}  {t.count:>7}  {t0:8.3f} .. {t1:8.3f} s  {t.schema_name}")
+    print("status     " + ("complete" if info.recovery is None else info.recovery.describe()))
+    return 0
+
+
+def _crop(args: argparse.Namespace) -> int:
+    if args.frames is not None and (args.start is not None or args.end is not None):
+        raise BadInput("give --start/--end or --frames, not both")
+    frames = parse_frames(args.frames) if args.frames is not None else None
+    result = crop_log(args.log, args.out, start_s=args.start, end_s=args.end, frames=frames,
+                      overwrite=args.force)
+    print(f"wrote {result.path}: {result.n_messages} messages, {result.n_frames} frames, "
+          f"{(result.end_ns - result.start_ns) / 1e9:.3f} s")
+    return 0

@@ -1,0 +1,528 @@
+"""Hardened reader of perception logs, with recovery of truncated or damaged files.
+
+DESIGN.md §10; format in logs/README.md; MCAP record layout from mcap.dev/spec. The record
+stream is parsed here rather than by `mcap`'s readers, because those trust length fields (a
+hostile length allocates without bound, a short read passes silently) and decompress to the size
+a zstd frame claims. Here every length is checked against the bytes that remain before anything
+is read, a record is at most `MAX_RECORD_BYTES`, a decompressed chunk at most
+`MAX_CHUNK_BYTES`, every loop advances, and nothing is executed or unpickled.
+
+Opening a log checks that the Header says ``imitation-log`` and that the Metadata record
+carries a known format version and a matching CRC. One scan then decompresses every chunk and
+checks its CRC. The scan stops at the first damage (a cut, a bad CRC, a record that does not
+parse) and records where in `Recovery`; messages before that point are served, nothing after it. A
+complete file also has its data-section and summary CRCs checked, so a changed byte anywhere is
+noticed: a log is only reported whole when every byte checks out.
+"""
+
+from __future__ import annotations
+
+import copy
+import io
+import os
+import struct
+import zlib
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import TracebackType
+from typing import Any, BinaryIO
+
+import zstandard
+from mcap.opcode import Opcode
+
+from robotlib.errors import BadInput
+from robotlib.log import schema as S
+from robotlib.log.writer import MAGIC
+
+MAX_RECORD_BYTES = 80 * 1024 * 1024  # any one record in the file
+MAX_CHUNK_BYTES = 64 * 1024 * 1024  # a decompressed chunk
+MAX_HEADER_BYTES = 1024 * 1024  # Header and Metadata records
+_ZSTD_MAX_WINDOW = 1 << 27
+_U64 = struct.Struct("<Q")
+_REC = struct.Struct("<BQ")
+_MSG = struct.Struct("<HIQQ")
+
+
+class _Damage(Exception):
+    """The record stream is damaged here (internal; becomes a `Recovery`)."""
+
+
+class _Body:
+    """Bounds-checked little-endian reads from a record body."""
+
+    __slots__ = ("buf", "pos", "end")
+
+    def __init__(self, buf: memoryview, pos: int = 0, end: int | None = None) -> None:
+        self.buf, self.pos, self.end = buf, pos, len(buf) if end is None else end
+
+    def take(self, n: int) -> memoryview:
+        if n < 0 or n > self.end - self.pos:
+            raise _Damage(f"a field of {n} bytes overruns its record")
+        view = self.buf[self.pos:self.pos + n]
+        self.pos += n
+        return view
+
+    def u16(self) -> int:
+        return int.from_bytes(self.take(2), "little")
+
+    def u32(self) -> int:
+        return int.from_bytes(self.take(4), "little")
+
+    def u64(self) -> int:
+        return int.from_bytes(self.take(8), "little")
+
+    def text(self) -> str:
+        try:
+            return str(self.take(self.u32()), "utf-8")
+        except UnicodeDecodeError:
+            raise _Damage("a string is not UTF-8") from None
+
+    def string_map(self) -> dict[str, str]:
+        n = self.u32()
+        sub = _Body(self.buf, self.pos, self.pos + n)
+        if n > self.end - self.pos:
+            raise _Damage("a map overruns its record")
+        out = {}
+        while sub.pos < sub.end:
+            k = sub.text()
+            out[k] = sub.text()
+        self.pos = sub.end
+        return out
+
+    def done(self) -> None:
+        if self.pos != self.end:
+            raise _Damage(f"{self.end - self.pos} unexpected bytes at the end of a record")
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """Where the readable data of a damaged or truncated log stops."""
+
+    stopped_at_byte: int
+    file_bytes: int
+    last_log_time_ns: int | None  # absolute, like every log time
+    reason: str
+    log_start_ns: int | None = None
+
+    @property
+    def last_log_time_s(self) -> float | None:
+        """The last recovered message's time, in seconds from the log start."""
+        if self.last_log_time_ns is None or self.log_start_ns is None:
+            return None
+        return (self.last_log_time_ns - self.log_start_ns) / 1e9
+
+    def describe(self) -> str:
+        t = "no messages" if self.last_log_time_s is None else \
+            f"last message at {self.last_log_time_s:.3f} s from the start"
+        return (f"recovered: data stops at byte {self.stopped_at_byte} of {self.file_bytes} "
+                f"({t}): {self.reason}")
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    topic: str
+    schema_name: str
+    count: int
+    first_ns: int
+    last_ns: int
+
+
+@dataclass(frozen=True)
+class ChunkInfo:
+    start_byte: int
+    end_byte: int
+    start_ns: int
+    end_ns: int
+    n_messages: int
+
+
+@dataclass(frozen=True)
+class LogInfo:
+    """What a scan found. Times are absolute log times in ns; ``start_ns`` is the log start."""
+
+    path: Path
+    file_bytes: int
+    format_version: str
+    library: str
+    metadata: dict[str, str]
+    topics: tuple[TopicInfo, ...]
+    chunks: tuple[ChunkInfo, ...]
+    message_count: int
+    start_ns: int | None
+    end_ns: int | None
+    frame_size_px: tuple[int, int] | None  # (width, height) of the first frame
+    frame_times_ns: tuple[int, ...] = field(repr=False)
+    recovery: Recovery | None
+
+    @property
+    def recovered(self) -> bool:
+        return self.recovery is not None
+
+    @property
+    def duration_s(self) -> float:
+        if self.start_ns is None or self.end_ns is None:
+            return 0.0
+        return (self.end_ns - self.start_ns) / 1e9
+
+
+@dataclass(frozen=True)
+class LogMessage:
+    topic: str
+    log_time_ns: int
+    sequence: int
+    data: dict[str, Any]
+
+
+@dataclass
+class _Channel:
+    topic: str
+    schema_id: int
+
+
+class _ChunkParser:
+    """Decompresses and checks chunks; remembers the schemas and channels seen so far."""
+
+    def __init__(self) -> None:
+        self.schemas: dict[int, tuple[str, str, bytes]] = {}
+        self.channels: dict[int, _Channel] = {}
+        self.last_ns = -1
+        self._dctx = zstandard.ZstdDecompressor(max_window_size=_ZSTD_MAX_WINDOW)
+
+    def parse(self, body: memoryview) -> tuple[int, int, list[tuple[int, int, int, memoryview]]]:
+        """Chunk record body -> (start_ns, end_ns, [(channel, log_ns, sequence, data)])."""
+        b = _Body(body)
+        start_ns, end_ns, size, crc = b.u64(), b.u64(), b.u64(), b.u32()
+        compression = b.text()
+        records = b.take(b.u64())
+        b.done()
+        if size > MAX_CHUNK_BYTES:
+            raise _Damage(f"a chunk claims {size} bytes decompressed (limit {MAX_CHUNK_BYTES})")
+        if compression == "zstd":
+            try:
+                if zstandard.frame_content_size(records) == size:  # allocation is bounded
+                    raw = self._dctx.decompress(records, max_output_size=size)
+                else:  # unknown or wrong claimed size: read at most size + 1 bytes
+                    raw = self._dctx.stream_reader(io.BytesIO(records)).read(size + 1)
+            except zstandard.ZstdError as exc:
+                raise _Damage(f"zstd: {exc}") from None
+        elif compression == "":
+            raw = bytes(records)
+        else:
+            raise _Damage(f"unsupported chunk compression {compression!r}")
+        if len(raw) != size:
+            raise _Damage(f"a chunk decompressed to {len(raw)} bytes, its header says {size}")
+        if zlib.crc32(raw) != crc:
+            raise _Damage("chunk CRC mismatch")
+        out = self._records(memoryview(raw), start_ns, end_ns)
+        if not out:
+            raise _Damage("a chunk without messages")
+        return start_ns, end_ns, out
+
+    def _records(self, raw: memoryview, start_ns: int, end_ns: int,
+                 ) -> list[tuple[int, int, int, memoryview]]:
+        out: list[tuple[int, int, int, memoryview]] = []
+        pos, n = 0, len(raw)
+        while pos < n:
+            if n - pos < 9:
+                raise _Damage("a record header overruns its chunk")
+            op, length = _REC.unpack_from(raw, pos)
+            pos += 9
+            if length > n - pos:
+                raise _Damage("a record overruns its chunk")
+            if op == Opcode.MESSAGE:
+                if length < 22:
+                    raise _Damage("a message record is too short")
+                cid, seq, log_ns, _pub = _MSG.unpack_from(raw, pos)
+                if cid not in self.channels:
+                    raise _Damage(f"a message on undefined channel {cid}")
+                if not start_ns <= log_ns <= end_ns or log_ns < self.last_ns:
+                    raise _Damage("a message time is outside its chunk's range or goes back")
+                self.last_ns = log_ns
+                out.append((cid, log_ns, seq, raw[pos + 22:pos + length]))
+            elif op == Opcode.SCHEMA:
+                self._schema(_Body(raw, pos, pos + length))
+            elif op == Opcode.CHANNEL:
+                self._channel(_Body(raw, pos, pos + length))
+            else:
+                raise _Damage(f"unexpected record opcode 0x{op:02x} in a chunk")
+            pos += length
+        return out
+
+    def _schema(self, b: _Body) -> None:
+        sid, name, enc = b.u16(), b.text(), b.text()
+        data = bytes(b.take(b.u32()))
+        b.done()
+        if self.schemas.setdefault(sid, (name, enc, data)) != (name, enc, data):
+            raise _Damage(f"schema {sid} is defined twice, differently")
+
+    def _channel(self, b: _Body) -> None:
+        cid, sid, topic, enc = b.u16(), b.u16(), b.text(), b.text()
+        b.string_map()
+        b.done()
+        if topic not in S.SCHEMAS:
+            raise _Damage(f"channel {cid} has topic {topic!r}, not a topic of format "
+                          f"version {S.FORMAT_VERSION}")
+        schema = self.schemas.get(sid)
+        if schema is None or schema[:2] != (S.schema_name(topic), S.SCHEMA_ENCODING) \
+                or enc != S.message_encoding(topic):
+            raise _Damage(f"channel {cid} ({topic}) has the wrong schema or encoding")
+        if self.channels.setdefault(cid, _Channel(topic, sid)) != _Channel(topic, sid):
+            raise _Damage(f"channel {cid} is defined twice, differently")
+
+
+class LogReader:
+    """Open and check a perception log; iterate its messages by topic and time range.
+
+    Opening checks the Header and the Metadata record (magic, profile, format version, CRC)
+    and raises BadInput if the file is missing, is not MCAP, is not an imitation log, or has a
+    format version this reader does not know. The chunks are checked by one scan, done the
+    first time `info` or `messages` needs it; a log damaged before its first complete chunk
+    raises BadInput then. `messages` without a time range streams that first scan, so each
+    chunk is decompressed once.
+
+    >>> # with LogReader("run.mcap") as log:
+    >>> #     print(log.info.recovery)
+    >>> #     for m in log.messages(topics=["/vision/stick_figure"]): ...
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        if not self.path.exists():
+            raise BadInput(f"no such log file: {self.path}")
+        if not self.path.is_file():
+            raise BadInput(f"{self.path} is not a file")
+        self._file: BinaryIO = open(self.path, "rb")  # noqa: SIM115
+        self._info: LogInfo | None = None
+        try:
+            self._size = self.path.stat().st_size
+            self._open()
+        except BaseException:
+            self._file.close()
+            raise
+
+    # --- public API -------------------------------------------------------------------
+
+    @property
+    def info(self) -> LogInfo:
+        """Topics, counts, times, chunks and recovery status (scans the log once)."""
+        if self._info is None:
+            for _ in self._walk():
+                pass
+        assert self._info is not None
+        return self._info
+
+    @property
+    def format_version(self) -> str:
+        return self._version
+
+    def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
+                 end_ns: int | None = None) -> Iterator[LogMessage]:
+        """Messages on ``topics`` (all if None) with ``start_ns <= log time < end_ns``.
+
+        Times are absolute log times in ns; the log starts at ``info.start_ns`` (see
+        `relative_ns`). Messages stop where a damaged log's readable data stops.
+        """
+        wanted = None if topics is None else {S.require_topic(t) for t in topics}
+        lo = -1 if start_ns is None else start_ns
+        hi = 2**64 if end_ns is None else end_ns
+        if self._info is None and start_ns is None and end_ns is None:
+            chunks: Iterator[tuple[list[Any], dict[int, _Channel]]] = (
+                (records, parser.channels) for _, records, parser in self._walk())
+        else:
+            chunks = self._indexed(lo, hi)
+        camera: dict[str, Any] | None = None  # the last camera model checked
+        for records, channels in chunks:
+            for cid, log_ns, seq, data in records:
+                topic = channels[cid].topic
+                if (wanted is None or topic in wanted) and lo <= log_ns < hi:
+                    where = f"{self.path}: {topic} message at {log_ns} ns"
+                    message = S.decode_message(topic, data, where, camera)
+                    if topic == S.FRAME_TOPIC and message["camera"] != camera:
+                        camera = copy.deepcopy(message["camera"])  # the caller may mutate theirs
+                    yield LogMessage(topic, log_ns, seq, message)
+
+    def relative_ns(self, t_s: float) -> int:
+        """Seconds from the log start -> absolute log time in ns."""
+        return (self.info.start_ns or 0) + round(t_s * 1e9)
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> LogReader:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+    # --- reading ----------------------------------------------------------------------
+
+    def _indexed(self, lo: int, hi: int) -> Iterator[tuple[list[Any], dict[int, _Channel]]]:
+        info = self.info
+        parser = _ChunkParser()
+        parser.schemas, parser.channels = dict(self._schemas), dict(self._channels)
+        for chunk in info.chunks:
+            if chunk.end_ns < lo or chunk.start_ns >= hi:
+                continue
+            body = self._read_at(chunk.start_byte + 9, chunk.end_byte - chunk.start_byte - 9)
+            parser.last_ns = -1
+            try:
+                _, _, records = parser.parse(body)
+            except _Damage as exc:
+                raise BadInput(f"{self.path} changed while it was read ({exc})") from None
+            yield records, parser.channels
+
+    def _read_at(self, pos: int, n: int) -> memoryview:
+        self._file.seek(pos)
+        data = self._file.read(n)
+        if len(data) != n:
+            raise BadInput(f"{self.path} changed while it was read (short read)")
+        return memoryview(data)
+
+    def _record(self, pos: int, limit: int) -> tuple[int, memoryview, int]:
+        """The record at ``pos``: (opcode, body, end). Raises _Damage naming the problem."""
+        size = self._size
+        if size - pos < 9:
+            raise _Damage(f"the file ends inside a record header at byte {pos}")
+        op, length = _REC.unpack(self._read_at(pos, 9))
+        if length > size - pos - 9:
+            raise _Damage(f"the record at byte {pos} needs {length} bytes; the file ends "
+                          f"{size - pos - 9} bytes later")
+        if length > limit:
+            raise _Damage(f"the record at byte {pos} claims {length} bytes (limit {limit})")
+        return op, self._read_at(pos + 9, length), pos + 9 + length
+
+    def _open(self) -> None:
+        """Check magic, Header and Metadata; remember where the chunks begin."""
+        where = str(self.path)
+        if self._size < 8 or bytes(self._read_at(0, 8)) != MAGIC:
+            raise BadInput(f"{where} is not an MCAP file (bad magic)")
+        try:
+            op, body, pos = self._record(8, MAX_HEADER_BYTES)
+            if op != Opcode.HEADER:
+                raise _Damage("the first record is not a Header")
+            b = _Body(body)
+            profile, library = b.text(), b.text()
+            b.done()
+        except _Damage as exc:
+            raise BadInput(f"{where}: the MCAP header is gone or damaged ({exc}); "
+                           "nothing can be recovered") from None
+        if profile != S.PROFILE:
+            raise BadInput(f"{where} is an MCAP file but not an imitation log "
+                           f"(profile {profile!r}, expected {S.PROFILE!r})")
+        try:
+            op, body, pos = self._record(pos, MAX_HEADER_BYTES)
+            if op != Opcode.METADATA:
+                raise _Damage("the second record is not the log's Metadata")
+            b = _Body(body)
+            name, fields = b.text(), b.string_map()
+            b.done()
+            if name != S.METADATA_NAME:
+                raise _Damage(f"the metadata record is {name!r}")
+        except _Damage as exc:
+            raise BadInput(f"{where}: the log's metadata record is gone or damaged ({exc}); "
+                           "nothing can be recovered") from None
+        if fields.get("crc32") != S.metadata_crc(profile, library, fields):
+            raise BadInput(f"{where}: the log's metadata record fails its CRC; "
+                           "nothing can be recovered")
+        version = fields.get("format_version")
+        if version not in S.SUPPORTED_VERSIONS:
+            raise BadInput(f"{where}: log format version {version!r} is not supported "
+                           f"(this reader knows {', '.join(S.SUPPORTED_VERSIONS)})")
+        self._version: str = version
+        self._library = library
+        self._metadata = {k: v for k, v in fields.items() if k not in ("crc32", "format_version")}
+        self._data_start = pos
+
+    def _walk(self) -> Iterator[tuple[ChunkInfo, list[Any], _ChunkParser]]:
+        """Scan the chunks in file order, yield each good one; set `_info` at the end."""
+        pos = good = self._data_start
+        crc = zlib.crc32(self._read_at(0, pos))
+        parser = _ChunkParser()
+        chunks: list[ChunkInfo] = []
+        counts: dict[int, list[int]] = {}  # channel -> [count, first_ns, last_ns]
+        frame_times: list[int] = []
+        frame_size: tuple[int, int] | None = None
+        after_chunk = False
+        reason: str | None = None
+        while True:
+            try:
+                op, body, end = self._record(pos, MAX_RECORD_BYTES)
+                if op == Opcode.CHUNK:
+                    t0, t1, records = parser.parse(body)
+                    for cid, log_ns, _seq, data in records:
+                        c = counts.setdefault(cid, [0, log_ns, log_ns])
+                        c[0] += 1
+                        c[2] = log_ns
+                        if parser.channels[cid].topic == S.FRAME_TOPIC:
+                            frame_times.append(log_ns)
+                            if frame_size is None:
+                                frame_size = self._frame_size(data)
+                    chunk = ChunkInfo(pos, end, t0, t1, len(records))
+                    chunks.append(chunk)
+                    after_chunk = True
+                    yield chunk, records, parser
+                elif op == Opcode.MESSAGE_INDEX and after_chunk:
+                    pass  # indexes serve seeking readers; the scan rebuilds what it needs
+                elif op == Opcode.DATA_END:
+                    b = _Body(body)
+                    stored_crc = b.u32()
+                    b.done()
+                    reason = self._check_end(stored_crc, crc, end)
+                    good = end if reason else self._size
+                    break
+                else:
+                    raise _Damage(f"unexpected record opcode 0x{op:02x}")
+            except _Damage as exc:
+                reason = str(exc) if "at byte" in str(exc) else f"record at byte {pos}: {exc}"
+                break
+            crc = zlib.crc32(body, zlib.crc32(_REC.pack(op, len(body)), crc))
+            pos = good = end
+        if reason is not None and not chunks:
+            raise BadInput(f"{self.path} is damaged or truncated before its first complete "
+                           f"chunk (at byte {good}: {reason}); nothing can be recovered")
+        self._schemas, self._channels = parser.schemas, parser.channels
+        topics = tuple(TopicInfo(parser.channels[c].topic, S.schema_name(parser.channels[c].topic),
+                                 n, t0, t1) for c, (n, t0, t1) in sorted(counts.items()))
+        last_ns = chunks[-1].end_ns if chunks else None
+        recovery = None if reason is None else \
+            Recovery(good, self._size, last_ns, reason, chunks[0].start_ns if chunks else None)
+        self._info = LogInfo(self.path, self._size, self._version, self._library,
+                             self._metadata, topics, tuple(chunks),
+                             sum(c.n_messages for c in chunks),
+                             chunks[0].start_ns if chunks else None, last_ns, frame_size,
+                             tuple(frame_times), recovery)
+
+    def _frame_size(self, data: memoryview) -> tuple[int, int]:
+        try:
+            header, _ = S.decode_frame_header(data, str(self.path))
+        except BadInput as exc:
+            raise _Damage(f"the first camera frame is malformed: {exc}") from None
+        return int(header["width_px"]), int(header["height_px"])
+
+    def _check_end(self, stored_crc: int, crc: int, pos: int) -> str | None:
+        """After DataEnd: check the data-section CRC, the summary CRC, footer and magic."""
+        size = self._size
+        problems = []
+        if stored_crc != crc:
+            problems.append("the data-section CRC does not match (a record outside the "
+                            "chunks is damaged; the messages come from CRC-checked chunks)")
+        tail = 9 + 20 + 8
+        if size - pos < tail:
+            return "; ".join(problems + ["the summary or footer is cut off"])
+        footer = self._read_at(size - tail, tail)
+        op, length = _REC.unpack_from(footer, 0)
+        summary_start = _U64.unpack_from(footer, 9)[0]
+        (summary_crc,) = struct.unpack_from("<I", footer, 25)
+        n_summary = size - tail - pos
+        if op != Opcode.FOOTER or length != 20 or bytes(footer[29:]) != MAGIC:
+            problems.append("the footer or closing magic is missing or damaged")
+        elif summary_start != pos or n_summary > MAX_RECORD_BYTES:
+            problems.append("the footer does not point at the summary")
+        else:
+            calc = zlib.crc32(self._read_at(pos, n_summary))
+            calc = zlib.crc32(bytes(footer[:25]), calc)
+            if calc != summary_crc:
+                problems.append("the summary CRC does not match")
+        return "; ".join(problems) or None

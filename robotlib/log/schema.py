@@ -1,0 +1,467 @@
+"""Perception-log topics: their JSON Schemas, the message checker and the on-disk encodings.
+
+DESIGN.md §10; the format is documented in logs/README.md. Every topic has one channel. All
+messages are JSON objects (message encoding ``json``, schema encoding ``jsonschema``) except the
+camera frame, which is a JSON header followed by the raw YUV422 bytes (message encoding
+``x-imitation-frame``; layout in `encode_frame`). The reason is measured, see logs/README.md:
+base64-in-JSON read at about a quarter of the speed and compressed 16% worse.
+
+Units and frames: metres, radians, the view frame V of DESIGN.md §4 (x forward, y left, z up),
+pixel coordinates u right / v down with pixel centres at integer coordinates.
+
+The checker `check` covers the subset of JSON Schema used here: ``type`` (a name or a list),
+``properties``, ``required``, ``items``, ``minItems``, ``maxItems``, ``enum``, ``minimum``,
+``minLength``. Numbers must be finite.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+import zlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from robotlib.errors import BadInput
+
+if TYPE_CHECKING:
+    from vision.camera import Camera
+
+FORMAT_VERSION = "1"
+SUPPORTED_VERSIONS = ("1",)
+PROFILE = "imitation-log"  # the MCAP Header's profile field: "this is one of ours"
+METADATA_NAME = "imitation-log"  # the Metadata record carrying format_version
+SCHEMA_ENCODING = "jsonschema"
+JSON_ENCODING = "json"
+FRAME_ENCODING = "x-imitation-frame"  # uint32 LE header length, JSON header, raw bytes
+FRAME_TOPIC = "/camera/frame"
+
+_FRAME_HEADER_LEN = struct.Struct("<I")
+MAX_FRAME_HEADER_BYTES = 64 * 1024
+
+
+# --- schemas ------------------------------------------------------------------------------
+
+_NUM: dict[str, Any] = {"type": "number"}
+_COUNT: dict[str, Any] = {"type": "integer", "minimum": 0}
+
+
+def _vec(n: int) -> dict[str, Any]:
+    return {"type": "array", "items": _NUM, "minItems": n, "maxItems": n}
+
+
+_NAMES = {"type": "array", "items": {"type": "string", "minLength": 1}}
+_NUMS = {"type": "array", "items": _NUM}
+
+_CAMERA = {
+    "type": "object",
+    "description": "Pinhole model; the optical frame is x along u, y along v, z along the axis.",
+    "required": ["name", "width_px", "height_px", "hfov_rad", "vfov_rad",
+                 "fx_px", "fy_px", "cx_px", "cy_px", "position_m", "orientation_xyzw"],
+    "properties": {
+        "name": {"type": "string"},
+        "width_px": {"type": "integer", "minimum": 1},
+        "height_px": {"type": "integer", "minimum": 1},
+        "hfov_rad": _NUM, "vfov_rad": _NUM,
+        "fx_px": _NUM, "fy_px": _NUM, "cx_px": _NUM, "cy_px": _NUM,
+        "position_m": {**_vec(3), "description": "optical centre in V"},
+        "orientation_xyzw": {**_vec(4), "description": "optical frame -> V, quaternion x,y,z,w"},
+    },
+}
+
+_MARKER_PX = {
+    "type": ["object", "null"],
+    "description": "null when the marker is not seen (occluded)",
+    "required": ["u_px", "v_px", "area_px"],
+    "properties": {"u_px": _NUM, "v_px": _NUM, "area_px": _NUM},
+}
+
+SCHEMAS: dict[str, dict[str, Any]] = {
+    FRAME_TOPIC: {
+        "title": "imitation.CameraFrame",
+        "description": "Header of a YUV422 (YUYV) frame; the data_bytes raw bytes follow it.",
+        "type": "object",
+        "required": ["seq", "width_px", "height_px", "encoding", "data_bytes", "camera"],
+        "properties": {
+            "seq": _COUNT,
+            "width_px": {"type": "integer", "minimum": 2},
+            "height_px": {"type": "integer", "minimum": 1},
+            "encoding": {"type": "string", "enum": ["yuyv"]},
+            "data_bytes": _COUNT,
+            "camera": _CAMERA,
+        },
+    },
+    "/vision/blobs": {
+        "title": "imitation.Blobs",
+        "type": "object",
+        "required": ["frame_seq", "blobs"],
+        "properties": {
+            "frame_seq": _COUNT,
+            "blobs": {"type": "array", "items": {
+                "type": "object",
+                "required": ["colour", "centre_px", "area_px", "orientation_rad",
+                             "major_px", "minor_px", "bbox_px"],
+                "properties": {
+                    "colour": {"type": "string", "minLength": 1},
+                    "centre_px": _vec(2), "area_px": _NUM, "orientation_rad": _NUM,
+                    "major_px": _NUM, "minor_px": _NUM,
+                    "bbox_px": {**_vec(4), "description": "u_min, v_min, u_max, v_max"},
+                },
+            }},
+        },
+    },
+    "/vision/markers": {
+        "title": "imitation.Markers",
+        "type": "object",
+        "required": ["frame_seq", "shoulder", "elbow", "wrist"],
+        "properties": {"frame_seq": _COUNT, "shoulder": _MARKER_PX, "elbow": _MARKER_PX,
+                       "wrist": _MARKER_PX},
+    },
+    "/vision/stick_figure": {
+        "title": "imitation.StickFigure",
+        "type": "object",
+        "required": ["frame_seq", "status", "stick_rad"],
+        "properties": {
+            "frame_seq": _COUNT,
+            "status": {"type": "string", "minLength": 1,
+                       "description": "e.g. ok, registering, occluded, singular"},
+            "stick_rad": {**_vec(4), "type": ["array", "null"],
+                          "description": "r1, q1, r2, q2 (DESIGN.md §4); null if none"},
+        },
+    },
+    "/robot/joint_state": {
+        "title": "imitation.JointState",
+        "type": "object",
+        "required": ["names", "positions_rad"],
+        "properties": {"names": _NAMES, "positions_rad": _NUMS, "velocities_rad_s": _NUMS},
+    },
+    "/robot/joint_targets": {
+        "title": "imitation.JointTargets",
+        "type": "object",
+        "required": ["names", "positions_rad"],
+        "properties": {"names": _NAMES, "positions_rad": _NUMS,
+                       "target_index": _COUNT},
+    },
+    "/controller/state": {
+        "title": "imitation.ControllerState",
+        "type": "object",
+        "required": ["state"],
+        "properties": {"state": {"type": "string", "minLength": 1}, "target_index": _COUNT,
+                       "detail": {"type": "string"}},
+    },
+    "/truth/joints": {
+        "title": "imitation.TruthJoints",
+        "description": "The demonstrator's true joint angles (simulation only).",
+        "type": "object",
+        "required": ["names", "positions_rad"],
+        "properties": {"names": _NAMES, "positions_rad": _NUMS},
+    },
+    "/truth/markers": {
+        "title": "imitation.TruthMarkers",
+        "description": "True marker centres in V, metres (simulation only).",
+        "type": "object",
+        "required": ["shoulder_m", "elbow_m", "wrist_m"],
+        "properties": {"shoulder_m": _vec(3), "elbow_m": _vec(3), "wrist_m": _vec(3)},
+    },
+    "/truth/stick_figure": {
+        "title": "imitation.TruthStickFigure",
+        "type": "object",
+        "required": ["stick_rad"],
+        "properties": {"stick_rad": _vec(4)},
+    },
+}
+
+TOPICS: tuple[str, ...] = tuple(SCHEMAS)
+
+
+def message_encoding(topic: str) -> str:
+    return FRAME_ENCODING if topic == FRAME_TOPIC else JSON_ENCODING
+
+
+def schema_name(topic: str) -> str:
+    return str(SCHEMAS[topic]["title"])
+
+
+def schema_bytes(topic: str) -> bytes:
+    return json.dumps(SCHEMAS[topic], sort_keys=True, separators=(",", ":")).encode()
+
+
+def require_topic(topic: object) -> str:
+    if not isinstance(topic, str) or topic not in SCHEMAS:
+        raise BadInput(f"unknown log topic {topic!r}; the topics are: {', '.join(TOPICS)}")
+    return topic
+
+
+# --- the checker --------------------------------------------------------------------------
+
+_TYPE_OK = {
+    "object": lambda v: isinstance(v, dict),
+    "array": lambda v: isinstance(v, list | tuple),
+    "string": lambda v: isinstance(v, str),
+    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "number": lambda v: isinstance(v, int | float) and not isinstance(v, bool),
+    "boolean": lambda v: isinstance(v, bool),
+    "null": lambda v: v is None,
+}
+
+
+def _check(value: Any, schema: Mapping[str, Any], where: str) -> None:
+    types = schema.get("type")
+    if types is not None:
+        ok = _TYPE_OK[types](value) if isinstance(types, str) else \
+            any(_TYPE_OK[t](value) for t in types)
+        if not ok:
+            names = [types] if isinstance(types, str) else list(types)
+            raise BadInput(f"{where}: expected {' or '.join(names)}, got {type(value).__name__}")
+    if value is None:
+        return
+    if isinstance(value, float) and not math.isfinite(value):
+        raise BadInput(f"{where}: {value} is not a finite number")
+    if "enum" in schema and value not in schema["enum"]:
+        raise BadInput(f"{where}: {value!r} is not one of {schema['enum']}")
+    if "minimum" in schema and isinstance(value, int | float) and value < schema["minimum"]:
+        raise BadInput(f"{where}: {value} is below the minimum {schema['minimum']}")
+    if isinstance(value, str) and len(value) < schema.get("minLength", 0):
+        raise BadInput(f"{where}: the string is shorter than {schema['minLength']}")
+    if isinstance(value, dict):
+        for key in schema.get("required", ()):
+            if key not in value:
+                raise BadInput(f"{where}: missing required key {key!r}")
+        for key, sub in schema.get("properties", {}).items():
+            if key in value:
+                _check(value[key], sub, f"{where}.{key}")
+    elif isinstance(value, list | tuple):
+        n = len(value)
+        if n < schema.get("minItems", 0) or n > schema.get("maxItems", n):
+            raise BadInput(f"{where}: {n} items, expected between "
+                           f"{schema.get('minItems', 0)} and {schema.get('maxItems', 'any')}")
+        items = schema.get("items")
+        if items is not None:
+            for i, item in enumerate(value):
+                _check(item, items, f"{where}[{i}]")
+
+
+def check(topic: str, message: Mapping[str, Any]) -> None:
+    """Raise BadInput unless ``message`` (a JSON object, without frame bytes) fits the schema.
+
+    Beyond the schema: ``names`` and ``positions_rad`` (and ``velocities_rad_s``) have equal
+    lengths where both are present.
+    """
+    _check(message, SCHEMAS[require_topic(topic)], topic)
+    names = message.get("names")
+    if names is not None:
+        for key in ("positions_rad", "velocities_rad_s"):
+            if key in message and len(message[key]) != len(names):
+                raise BadInput(f"{topic}: {len(names)} names but {len(message[key])} {key}")
+
+
+# --- encodings ----------------------------------------------------------------------------
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not valid JSON")
+
+
+def dumps(obj: Any) -> bytes:
+    try:
+        return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
+    except (TypeError, ValueError) as exc:
+        raise BadInput(f"message is not plain JSON: {exc}") from None
+
+
+def loads(data: bytes | memoryview, where: str) -> Any:
+    try:
+        return json.loads(bytes(data), parse_constant=_reject_constant)
+    except (ValueError, RecursionError) as exc:  # UnicodeDecodeError is a ValueError
+        raise BadInput(f"{where}: invalid JSON ({exc})") from None
+
+
+def encode_message(topic: str, message: Mapping[str, Any]) -> bytes:
+    """Check a message and encode it for its channel.
+
+    A camera-frame message carries its YUYV bytes under ``data`` (bytes); they are stored raw
+    after the JSON header: ``uint32 LE header length | header JSON | data``.
+    """
+    if not isinstance(message, Mapping):
+        raise BadInput(f"{topic}: a message is a JSON object (dict), got {type(message).__name__}")
+    if topic != FRAME_TOPIC:
+        check(topic, message)
+        return dumps(dict(message))
+    data = message.get("data")
+    if not isinstance(data, bytes | bytearray | memoryview):
+        raise BadInput(f"{topic}: 'data' must be the frame's bytes")
+    header = {k: v for k, v in message.items() if k != "data"}
+    check(topic, header)
+    _check_frame_size(header, len(data))
+    head = dumps(header)
+    return _FRAME_HEADER_LEN.pack(len(head)) + head + bytes(data)
+
+
+def _check_frame_size(header: Mapping[str, Any], n_bytes: int) -> None:
+    w, h = header["width_px"], header["height_px"]
+    if w % 2:
+        raise BadInput(f"{FRAME_TOPIC}: YUYV needs an even width, got {w}")
+    if header["data_bytes"] != n_bytes or n_bytes != 2 * w * h:
+        raise BadInput(f"{FRAME_TOPIC}: a {w}x{h} YUYV frame has {2 * w * h} bytes; "
+                       f"data_bytes says {header['data_bytes']}, the data has {n_bytes}")
+    cam = header["camera"]
+    if (cam["width_px"], cam["height_px"]) != (w, h):
+        raise BadInput(f"{FRAME_TOPIC}: the camera model is {cam['width_px']}x{cam['height_px']}"
+                       f" but the frame is {w}x{h}")
+
+
+_FRAME_SCHEMA_WITHOUT_CAMERA = {
+    **SCHEMAS[FRAME_TOPIC],
+    "properties": {k: v for k, v in SCHEMAS[FRAME_TOPIC]["properties"].items() if k != "camera"},
+}
+
+
+def decode_frame_header(data: bytes | memoryview, where: str,
+                        checked_camera: Mapping[str, Any] | None = None,
+                        ) -> tuple[dict[str, Any], int]:
+    """Split a frame message: (checked header, offset of the raw bytes in ``data``).
+
+    ``checked_camera``: a camera model already checked; a header with an equal one skips
+    re-checking it (the camera rarely changes between frames, and checking it is most of the
+    cost of decoding a frame).
+    """
+    if len(data) < _FRAME_HEADER_LEN.size:
+        raise BadInput(f"{where}: frame message is too short")
+    (n,) = _FRAME_HEADER_LEN.unpack_from(data, 0)
+    start = _FRAME_HEADER_LEN.size
+    if n > MAX_FRAME_HEADER_BYTES or start + n > len(data):
+        raise BadInput(f"{where}: frame header length {n} does not fit the message")
+    header = loads(data[start:start + n], where)
+    if not isinstance(header, dict):
+        raise BadInput(f"{where}: frame header is not a JSON object")
+    if checked_camera is not None and header.get("camera") == checked_camera:
+        _check(header, _FRAME_SCHEMA_WITHOUT_CAMERA, FRAME_TOPIC)
+    else:
+        check(FRAME_TOPIC, header)
+    _check_frame_size(header, len(data) - start - n)
+    return header, start + n
+
+
+def decode_message(topic: str, data: bytes | memoryview, where: str,
+                   checked_camera: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Inverse of `encode_message`; raises BadInput on anything that does not fit."""
+    if topic == FRAME_TOPIC:
+        header, offset = decode_frame_header(data, where, checked_camera)
+        header["data"] = bytes(data[offset:])
+        return header
+    message = loads(data, where)
+    if not isinstance(message, dict):
+        raise BadInput(f"{where}: message is not a JSON object")
+    check(topic, message)
+    return message
+
+
+def metadata_crc(profile: str, library: str, fields: Mapping[str, str]) -> str:
+    """CRC-32 (hex) guarding the Header strings and the metadata fields (except ``crc32``)."""
+    body = {k: v for k, v in fields.items() if k != "crc32"}
+    blob = json.dumps([profile, library, body], sort_keys=True, separators=(",", ":"))
+    return f"{zlib.crc32(blob.encode()):08x}"
+
+
+# --- typed Python side of the camera topic ------------------------------------------------
+
+@dataclass(frozen=True)
+class CameraModel:
+    """Pinhole camera: intrinsics in pixels, pose of the optical frame in V (metres)."""
+
+    name: str
+    width_px: int
+    height_px: int
+    hfov_rad: float
+    vfov_rad: float
+    fx_px: float
+    fy_px: float
+    cx_px: float
+    cy_px: float
+    position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    orientation_xyzw: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+    @classmethod
+    def from_fov(cls, name: str, width_px: int, height_px: int, hfov_rad: float,
+                 vfov_rad: float, position_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 orientation_xyzw: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0),
+                 ) -> CameraModel:
+        """Intrinsics from field of view and resolution: f = (size / 2) / tan(fov / 2).
+
+        The principal point is the image centre, ((w - 1) / 2, (h - 1) / 2), with pixel centres
+        at integer coordinates.
+
+        >>> round(CameraModel.from_fov("top", 320, 240, math.radians(47.8),
+        ...                            math.radians(36.8)).fx_px, 1)
+        361.1
+        """
+        if not (0 < hfov_rad < math.pi and 0 < vfov_rad < math.pi):
+            raise BadInput(f"camera fields of view must be in (0, pi) rad, got "
+                           f"{hfov_rad}, {vfov_rad}")
+        return cls(name, int(width_px), int(height_px), float(hfov_rad), float(vfov_rad),
+                   0.5 * width_px / math.tan(0.5 * hfov_rad),
+                   0.5 * height_px / math.tan(0.5 * vfov_rad),
+                   0.5 * (width_px - 1), 0.5 * (height_px - 1),
+                   tuple(float(x) for x in position_m),  # type: ignore[arg-type]
+                   tuple(float(x) for x in orientation_xyzw))  # type: ignore[arg-type]
+
+    @classmethod
+    def from_camera(cls, camera: Camera, name: str = "camera") -> CameraModel:
+        """The log's record of a `vision.camera.Camera` (same conventions; the rotation whose
+        columns are the optical axes in V becomes the quaternion x, y, z, w)."""
+        from scipy.spatial.transform import Rotation
+
+        quat = Rotation.from_matrix(camera.rotation).as_quat()
+        model = cls.from_fov(name, camera.width_px, camera.height_px,
+                             math.radians(camera.hfov_deg), math.radians(camera.vfov_deg),
+                             tuple(float(x) for x in camera.position_m),  # type: ignore[arg-type]
+                             tuple(float(x) for x in quat))  # type: ignore[arg-type]
+        return model
+
+    def rotation(self) -> Any:
+        """3x3 rotation matrix: columns are the optical frame's x, y, z axes in V."""
+        from scipy.spatial.transform import Rotation
+
+        return Rotation.from_quat(self.orientation_xyzw).as_matrix()
+
+    def to_json(self) -> dict[str, Any]:
+        d = dict(self.__dict__)
+        d["position_m"] = list(self.position_m)
+        d["orientation_xyzw"] = list(self.orientation_xyzw)
+        return d
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> CameraModel:
+        _check(d, _CAMERA, "camera")
+        fields = {k: d[k] for k in _CAMERA["required"]}
+        fields["position_m"] = tuple(fields["position_m"])
+        fields["orientation_xyzw"] = tuple(fields["orientation_xyzw"])
+        return cls(**fields)
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """One YUV422 (YUYV, 2 bytes per pixel) camera frame and the camera that took it."""
+
+    seq: int
+    camera: CameraModel
+    data: bytes
+
+    @property
+    def width_px(self) -> int:
+        return self.camera.width_px
+
+    @property
+    def height_px(self) -> int:
+        return self.camera.height_px
+
+    def to_message(self) -> dict[str, Any]:
+        return {"seq": self.seq, "width_px": self.width_px, "height_px": self.height_px,
+                "encoding": "yuyv", "data_bytes": len(self.data),
+                "camera": self.camera.to_json(), "data": self.data}
+
+    @classmethod
+    def from_message(cls, message: Mapping[str, Any]) -> CameraFrame:
+        return cls(int(message["seq"]), CameraModel.from_json(message["camera"]),
+                   bytes(message["data"]))

@@ -1,0 +1,301 @@
+"""Crash-safe writer of perception logs (MCAP, format in logs/README.md; DESIGN.md §10).
+
+The file is built from the `mcap` library's record types. Layout: magic, Header (profile
+``imitation-log``), one Metadata record ``imitation-log`` (format version, CRC of the header
+strings and fields), then zstd Chunks, each followed by its MessageIndex records, then DataEnd
+(with the data-section CRC), the summary and the Footer. Every chunk is self-contained: it
+repeats the Schema and Channel records of the topics it carries, so any complete chunk can be
+read without the others.
+
+Crash safety: a chunk is closed when it spans ``chunk_duration_s`` of log time or reaches
+``chunk_bytes``, and is then handed to the OS (``flush``; ``fsync=True`` also forces it to the
+disk). A process killed at any instant leaves every closed chunk readable; `LogReader` recovers
+them and says where the data stopped.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import struct
+import zlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any, BinaryIO
+
+import zstandard
+from mcap import __version__ as MCAP_VERSION
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Message,
+    MessageIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+
+from robotlib.errors import BadInput
+from robotlib.log import schema as S
+
+MAGIC = bytes([137, 77, 67, 65, 80, 48, 13, 10])
+LIBRARY = f"robotlib.log/{S.FORMAT_VERSION} mcap-python/{MCAP_VERSION}"
+MAX_MESSAGE_BYTES = 16 * 1024 * 1024  # the reader caps a decompressed chunk at 64 MiB
+ZSTD_LEVEL = 3
+
+
+@dataclass(frozen=True)
+class ChunkWritten:
+    """Where a chunk ended up: its record spans [start_byte, end_byte) of the file."""
+
+    start_byte: int
+    end_byte: int
+    n_messages: int
+    messages_total: int  # messages in this chunk and all before it
+
+
+class LogWriter:
+    """Write a perception log message by message.
+
+    >>> import tempfile, pathlib
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.mcap"
+    >>> with LogWriter(path, metadata={"scene": "default"}) as log:
+    ...     log.write("/controller/state", {"state": "idle"}, log_time_ns=0)
+    >>> path.stat().st_size > 0
+    True
+
+    Parameters
+    ----------
+    path : the new log file; an existing file is refused unless ``overwrite``.
+    metadata : extra str -> str fields stored in the ``imitation-log`` metadata record.
+    chunk_duration_s : close a chunk once it spans this much log time (seconds).
+    chunk_bytes : close a chunk once its uncompressed records reach this size.
+    fsync : also ``os.fsync`` after each chunk (survives power loss, not just a crash).
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, metadata: Mapping[str, str] | None = None,
+                 chunk_duration_s: float = 0.5, chunk_bytes: int = 4 * 1024 * 1024,
+                 fsync: bool = False, overwrite: bool = False) -> None:
+        if not chunk_duration_s > 0 or chunk_bytes < 1024:
+            raise BadInput("chunk_duration_s must be > 0 and chunk_bytes >= 1024")
+        extra = dict(metadata or {})
+        for k, v in extra.items():
+            if not isinstance(k, str) or not isinstance(v, str):
+                raise BadInput(f"log metadata must map str to str, got {k!r}: {v!r}")
+            if k in ("format_version", "crc32"):
+                raise BadInput(f"log metadata key {k!r} is reserved")
+        self.path = Path(path)
+        try:
+            self._file: BinaryIO = open(self.path, "wb" if overwrite else "xb")  # noqa: SIM115
+        except FileExistsError:
+            raise BadInput(f"{self.path} exists; refusing to overwrite it") from None
+        self._chunk_ns = int(chunk_duration_s * 1e9)
+        self._chunk_bytes = int(chunk_bytes)
+        self._fsync = fsync
+        self._cctx = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+        self._crc = 0  # CRC-32 of the data section so far
+        self._pos = 0
+        self._closed = False
+        self._sequence: dict[int, int] = {}
+        self._counts: dict[int, int] = {}
+        self._used: set[int] = set()
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self.chunks: list[ChunkWritten] = []
+        self._n_messages = 0
+        self._first_ns: int | None = None
+        self._last_ns: int | None = None
+        self._reset_chunk()
+
+        fields = {"format_version": S.FORMAT_VERSION,
+                  "created_utc": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+                  **extra}
+        fields["crc32"] = S.metadata_crc(S.PROFILE, LIBRARY, fields)
+        self._emit(MAGIC)
+        b = RecordBuilder()
+        Header(profile=S.PROFILE, library=LIBRARY).write(b)
+        self._emit(b.end())
+        Metadata(name=S.METADATA_NAME, metadata=fields).write(b)
+        data = b.end()
+        self._metadata_indexes.append(MetadataIndex(self._pos, len(data), S.METADATA_NAME))
+        self._emit(data)
+        self._file.flush()
+
+    # --- public API -------------------------------------------------------------------
+
+    @property
+    def messages_written(self) -> int:
+        return self._n_messages
+
+    def write(self, topic: str, message: Mapping[str, Any], log_time_ns: int) -> None:
+        """Check ``message`` against the topic's schema and append it at ``log_time_ns``.
+
+        Log times are integer nanoseconds and must not decrease. A frame message carries its
+        YUYV bytes under ``data``.
+        """
+        if self._closed:
+            raise BadInput("the log is closed")
+        S.require_topic(topic)
+        if not isinstance(log_time_ns, int) or isinstance(log_time_ns, bool) \
+                or not 0 <= log_time_ns < 2**63:
+            raise BadInput(f"log_time_ns must be an int in [0, 2^63), got {log_time_ns!r}")
+        if self._last_ns is not None and log_time_ns < self._last_ns:
+            raise BadInput(f"log times must not decrease: {log_time_ns} after {self._last_ns}")
+        data = S.encode_message(topic, message)
+        if len(data) > MAX_MESSAGE_BYTES:
+            raise BadInput(f"{topic}: a message of {len(data)} bytes exceeds "
+                           f"{MAX_MESSAGE_BYTES}")
+        if self._chunk_n and (log_time_ns - self._chunk_start >= self._chunk_ns
+                              or self._chunk_buf.count + len(data) > self._chunk_bytes):
+            self.flush()
+        cid = S.TOPICS.index(topic) + 1
+        if cid not in self._chunk_channels:
+            self._define(cid)
+        seq = self._sequence.get(cid, 0)
+        self._sequence[cid] = seq + 1
+        self._chunk_index.setdefault(cid, []).append((log_time_ns, self._chunk_buf.count))
+        Message(channel_id=cid, log_time=log_time_ns, data=data, publish_time=log_time_ns,
+                sequence=seq).write(self._chunk_buf)
+        if not self._chunk_n:
+            self._chunk_start = log_time_ns
+        self._chunk_n += 1
+        self._chunk_end = log_time_ns
+        self._counts[cid] = self._counts.get(cid, 0) + 1
+        self._n_messages += 1
+        self._first_ns = log_time_ns if self._first_ns is None else self._first_ns
+        self._last_ns = log_time_ns
+
+    def flush(self) -> None:
+        """Close the open chunk (if it has messages) and hand it to the OS."""
+        if not self._chunk_n:
+            return
+        raw = self._chunk_buf.end()
+        comp = self._cctx.compress(raw)
+        chunk = Chunk(compression="zstd", data=comp, message_start_time=self._chunk_start,
+                      message_end_time=self._chunk_end, uncompressed_crc=zlib.crc32(raw),
+                      uncompressed_size=len(raw))
+        b = RecordBuilder()
+        chunk.write(b)
+        chunk_rec = b.end()
+        start = self._pos
+        self._emit(chunk_rec)
+        index_start = self._pos
+        offsets: dict[int, int] = {}
+        for cid, entries in sorted(self._chunk_index.items()):
+            offsets[cid] = index_start + b.count
+            MessageIndex(channel_id=cid, records=entries).write(b)
+        index_rec = b.end()
+        self._emit(index_rec)
+        self._chunk_indexes.append(ChunkIndex(
+            message_start_time=self._chunk_start, message_end_time=self._chunk_end,
+            chunk_start_offset=start, chunk_length=len(chunk_rec),
+            message_index_offsets=offsets, message_index_length=len(index_rec),
+            compression="zstd", compressed_size=len(comp), uncompressed_size=len(raw)))
+        self._file.flush()
+        if self._fsync:
+            os.fsync(self._file.fileno())
+        self.chunks.append(ChunkWritten(start, start + len(chunk_rec), self._chunk_n,
+                                        self._n_messages))
+        self._reset_chunk()
+
+    def close(self) -> None:
+        """Write the last chunk, the data-section CRC, the summary and the footer."""
+        if self._closed:
+            return
+        try:
+            self.flush()
+            b = RecordBuilder()
+            DataEnd(data_section_crc=self._crc).write(b)
+            self._emit(b.end())
+            self._write_summary()
+            self._file.flush()
+            if self._fsync:
+                os.fsync(self._file.fileno())
+        finally:
+            self._closed = True
+            self._file.close()
+
+    def __enter__(self) -> LogWriter:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()  # what was written is kept, and the file is valid, even after an error
+
+    # --- internals --------------------------------------------------------------------
+
+    def _emit(self, data: bytes) -> None:
+        self._file.write(data)
+        self._crc = zlib.crc32(data, self._crc)
+        self._pos += len(data)
+
+    def _reset_chunk(self) -> None:
+        self._chunk_buf = RecordBuilder()
+        self._chunk_index: dict[int, list[tuple[int, int]]] = {}
+        self._chunk_channels: set[int] = set()
+        self._chunk_n = 0
+        self._chunk_start = 0
+        self._chunk_end = 0
+
+    def _schema_record(self, cid: int) -> Schema:
+        topic = S.TOPICS[cid - 1]
+        return Schema(id=cid, name=S.schema_name(topic), encoding=S.SCHEMA_ENCODING,
+                      data=S.schema_bytes(topic))
+
+    def _channel_record(self, cid: int) -> Channel:
+        topic = S.TOPICS[cid - 1]
+        return Channel(id=cid, topic=topic, message_encoding=S.message_encoding(topic),
+                       schema_id=cid, metadata={})
+
+    def _define(self, cid: int) -> None:
+        self._schema_record(cid).write(self._chunk_buf)
+        self._channel_record(cid).write(self._chunk_buf)
+        self._chunk_channels.add(cid)
+        self._used.add(cid)
+
+    def _write_summary(self) -> None:
+        summary_start = self._pos
+        b = RecordBuilder()
+        groups: list[SummaryOffset] = []
+
+        def group(opcode: Opcode, records: list[Any]) -> None:
+            if not records:
+                return
+            begin = b.count
+            for r in records:
+                r.write(b)
+            groups.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + begin,
+                                        group_length=b.count - begin))
+
+        used = sorted(self._used)
+        group(Opcode.SCHEMA, [self._schema_record(c) for c in used])
+        group(Opcode.CHANNEL, [self._channel_record(c) for c in used])
+        group(Opcode.STATISTICS, [Statistics(
+            message_count=self._n_messages, schema_count=len(used), channel_count=len(used),
+            attachment_count=0, metadata_count=1, chunk_count=len(self._chunk_indexes),
+            message_start_time=self._first_ns or 0, message_end_time=self._last_ns or 0,
+            channel_message_counts=dict(sorted(self._counts.items())))])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        offsets_start = summary_start + b.count
+        for g in groups:
+            g.write(b)
+        summary = b.end()
+        crc = zlib.crc32(summary)
+        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, offsets_start),
+                         crc)
+        self._file.write(summary)
+        self._pos += len(summary)
+        Footer(summary_start=summary_start, summary_offset_start=offsets_start,
+               summary_crc=crc).write(b)
+        self._file.write(b.end() + MAGIC)
