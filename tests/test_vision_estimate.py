@@ -1,0 +1,225 @@
+"""Stick-figure estimation against known 3-D arm poses: the perspective method (ours) and the
+thesis's orthographic one, registration, the depth ambiguity, statuses and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vision import (
+    BadInput,
+    Camera,
+    ColourTable,
+    Marker,
+    Markers,
+    StickFigureEstimator,
+    YUV422Frame,
+)
+from vision.estimate import plot_direction_errors
+from vision.markers import marker_colour_index, markers_from_classes
+from vision.stick_figure import stick_error_deg
+
+try:
+    from test_vision_scene import MARKER_RADIUS_M, NAO_CAMERA, arm_points, render, training_set
+except ImportError:  # tests/ imported as a package
+    from tests.test_vision_scene import (
+        MARKER_RADIUS_M,
+        NAO_CAMERA,
+        arm_points,
+        render,
+        training_set,
+    )
+
+REGISTRATION = [np.radians([-5 + 0.2 * k, 0, -5 + 0.2 * k, 0]) for k in range(10)]
+
+
+def circle_trajectory(n: int = 60) -> np.ndarray:
+    """Drawing a circle: q1 in 5..55 deg, and the forearm swinging towards the camera (q2 < 0)."""
+    t = np.linspace(0, 2 * np.pi, n)
+    r1 = -20 + 25 * np.sin(t)
+    q1 = 30 + 25 * np.cos(t)
+    r2 = r1 + 20 + 15 * np.sin(2 * t)
+    q2 = 20 + 40 * np.cos(t)
+    return np.radians(np.stack([r1, q1, r2, q2], axis=1))
+
+
+def exact_markers(stick: np.ndarray, camera: Camera = NAO_CAMERA, shoulder=None) -> Markers:
+    pts = arm_points(stick) if shoulder is None else arm_points(stick, shoulder)
+    uv, depth = camera.project(pts)
+    radius = camera.fx_px * MARKER_RADIUS_M / depth
+    ms = [Marker((float(u), float(v)), float(np.pi * r**2))
+          for (u, v), r in zip(uv, radius, strict=True)]
+    return Markers(*ms, ("ok", "ok", "ok"))
+
+
+def run(est: StickFigureEstimator, markers: list[Markers], truth: np.ndarray):
+    errs, statuses, sticks = [], [], []
+    for m, s in zip(markers, truth, strict=True):
+        fig, status = est.estimate(m)
+        statuses.append(status)
+        sticks.append(fig.as_array())
+        errs.append(stick_error_deg(fig.as_array(), s))
+    return np.array(errs), statuses, np.array(sticks)
+
+
+@pytest.mark.parametrize(
+    "camera",
+    [NAO_CAMERA,
+     Camera.looking_forward(320, 240, 47.8, 36.8, position_m=(0.0, 0.05, 0.4), pitch_down_deg=12)],
+)
+def test_perspective_is_exact_on_exact_marker_centres(camera: Camera) -> None:
+    est = StickFigureEstimator("perspective", camera)
+    est.register([exact_markers(s, camera) for s in REGISTRATION])
+    truth = circle_trajectory()
+    errs, statuses, _ = run(est, [exact_markers(s, camera) for s in truth], truth)
+    assert errs.max() < 1e-6  # degrees
+    assert set(statuses) == {"ok"}
+
+
+def test_thesis_method_is_right_only_where_its_assumptions_hold() -> None:
+    truth = circle_trajectory()
+    away = truth.copy()
+    away[:, 3] = np.abs(away[:, 3])  # q >= 0 for both segments, the thesis's assumption
+    # nearly orthographic: a telephoto camera 40 m away
+    far = Camera.looking_forward(320, 240, 2.0, 1.5, position_m=(1.7 - 40.0, -0.5, 0.0))
+    est = StickFigureEstimator("thesis").register([exact_markers(s, far) for s in REGISTRATION])
+    errs, _, _ = run(est, [exact_markers(s, far) for s in away], away)
+    # near q = 0 arccos amplifies the 0.75 % depth spread of the arm into a few degrees
+    assert errs.mean() < 0.5
+    # the Nao's camera 1.7 m away: perspective breaks "L / Lmax = cos q"
+    est = StickFigureEstimator("thesis").register([exact_markers(s) for s in REGISTRATION])
+    errs, statuses, sticks = run(est, [exact_markers(s) for s in truth], truth)
+    assert errs.mean() > 3.0
+    assert np.all(sticks[:, [1, 3]] >= 0)  # q >= 0 always: it cannot see the arm come closer
+    assert "clipped" in statuses
+
+
+@pytest.fixture(scope="module")
+def rendered():
+    train = training_set(seed=11, n=6)
+    table = ColourTable.train([s.frame for s in train], [s.mask for s in train], seed=0,
+                              sigmas=(2.0, 4.0, 8.0, 16.0), cap_per_class=800)
+    index = marker_colour_index(table.class_names)
+    rng = np.random.default_rng(0)
+
+    def markers(stick, noise):
+        sc = render(arm_points(stick), rng, sigma_y=noise, sigma_uv=noise)
+        return markers_from_classes(table.classify(sc.frame), index, min_area_px=10)
+
+    truth = circle_trajectory()
+    data = {noise: ([markers(s, noise) for s in REGISTRATION], [markers(s, noise) for s in truth])
+            for noise in (0.0, 3.0)}
+    return data, truth, table
+
+
+def test_frames_without_usable_markers_give_no_figure(rendered) -> None:
+    data, _, table = rendered
+    index = marker_colour_index(table.class_names)
+    est = StickFigureEstimator("perspective", NAO_CAMERA).register(data[0.0][0])
+    black = YUV422Frame(np.tile(np.array([0, 128], np.uint8), (240, 320, 1)))
+    m = markers_from_classes(table.classify(black), index, min_area_px=10)
+    assert est.estimate(m) == (None, "missing")
+    assert m.describe() == "missing: shoulder missing, elbow missing, wrist missing"
+    # a second green disc of the same size: which one is the shoulder is not known
+    rng = np.random.default_rng(4)
+    pts = arm_points(np.radians([0, 10, 20, 10]))
+    decoy = pts + [0.0, 0.4, 0.0]  # a second shoulder-like marker 0.4 m to the robot's left
+    sc = render(pts, rng)
+    other = render(decoy, rng, draw=(True, False, False))
+    data2 = sc.frame.data.copy()
+    green = other.mask == 1
+    data2[green] = other.frame.data[green]
+    m = markers_from_classes(table.classify(YUV422Frame(data2)), index, min_area_px=10)
+    assert m.joint_status[0] == "ambiguous"
+    assert est.estimate(m) == (None, "ambiguous")
+
+
+@pytest.mark.parametrize("noise", [0.0, 3.0])
+def test_perspective_beats_the_thesis_on_rendered_frames(rendered, noise: float) -> None:
+    data, truth, _ = rendered
+    reg, frames = data[noise]
+    assert all(m.status == "ok" for m in reg + frames)
+    persp = StickFigureEstimator("perspective", NAO_CAMERA).register(reg)
+    errs_p, statuses, sticks = run(persp, frames, truth)
+    thesis = StickFigureEstimator("thesis").register(reg)
+    errs_t, _, _ = run(thesis, frames, truth)
+    # measured (seed 0): perspective 0.3/0.9 deg mean upper/lower, thesis 8.5/16 deg
+    assert errs_p.mean(axis=0).max() < 1.5
+    assert np.percentile(errs_p, 95) < 4.0
+    assert errs_t.mean() > 3 * errs_p.mean()
+    # the forearm swings towards the camera (true q2 < -10 deg): the right depth root is chosen
+    towards = truth[:, 3] < np.radians(-10)
+    assert towards.sum() >= 5 and np.all(sticks[towards, 3] < 0)
+    assert set(statuses) <= {"ok", "ray_missed"}
+
+
+def test_the_area_cue_keeps_the_forearm_on_the_right_depth_branch(rendered) -> None:
+    # the forearm's true path touches the point where both depth roots meet (q2 near -20 deg);
+    # with continuity alone the tracker may leave on the mirrored branch and stay there
+    data, truth, _ = rendered
+    reg, frames = data[3.0]
+    with_area = run(StickFigureEstimator("perspective", NAO_CAMERA).register(reg), frames, truth)
+    without = run(StickFigureEstimator("perspective", NAO_CAMERA, area_weight=0.0).register(reg),
+                  frames, truth)
+    # measured (seed 0): lower-arm mean 0.7 deg with the cue, 37 deg without
+    assert with_area[0][:, 1].mean() < 1.5
+    assert without[0][:, 1].mean() > 5 * with_area[0][:, 1].mean()
+
+
+def test_error_plot_is_written(tmp_path, rendered) -> None:
+    data, truth, _ = rendered
+    reg, frames = data[3.0]
+    errs = {m: run(StickFigureEstimator(m, NAO_CAMERA).register(reg), frames, truth)[0]
+            for m in ("perspective", "thesis")}
+    plot_direction_errors(errs, str(tmp_path / "errors.png"))
+    assert (tmp_path / "errors.png").stat().st_size > 1000
+
+
+def test_a_ray_that_misses_gives_the_closest_point_and_a_flag() -> None:
+    est = StickFigureEstimator("perspective", NAO_CAMERA)
+    est.register([exact_markers(s) for s in REGISTRATION])
+    m = exact_markers(np.zeros(4))
+    s = m.shoulder.centre_px
+    far_elbow = Marker((s[0] + 1.3 * (m.elbow.centre_px[0] - s[0]), m.elbow.centre_px[1]), 180.0)
+    fig, status = est.estimate(Markers(m.shoulder, far_elbow, m.wrist, m.joint_status))
+    assert "ray_missed" in status.split("+")
+    upper = fig.directions()[0]
+    ray = NAO_CAMERA.ray(far_elbow.centre_px)
+    assert abs(upper @ ray) < 1e-9  # perpendicular to the line of sight
+
+
+def test_missing_ambiguous_and_interpolated_markers() -> None:
+    reg = [exact_markers(s) for s in REGISTRATION]
+    m = exact_markers(np.radians([10, 20, 30, 20]))
+    for method in ("perspective", "thesis"):
+        est = StickFigureEstimator(method, NAO_CAMERA).register(reg)
+        fig, status = est.estimate(Markers(m.shoulder, None, m.wrist, ("ok", "missing", "ok")))
+        assert fig is None and status == "missing"
+        fig, status = est.estimate(Markers(m.shoulder, m.elbow, None, ("ok", "ok", "ambiguous")))
+        assert fig is None and status == "ambiguous"
+        interp = Marker(m.wrist.centre_px, m.wrist.area_px, "interpolated")
+        fig, status = est.estimate(Markers(m.shoulder, m.elbow, interp,
+                                           ("ok", "ok", "interpolated")))
+        assert fig is not None and "interpolated" in status.split("+")
+        fig, status = est.estimate(Markers(m.shoulder, m.elbow, m.wrist, m.joint_status,
+                                           touching=("shoulder", "elbow")))
+        assert fig is not None and "touching" in status.split("+")
+
+
+def test_registration_and_construction_errors_are_bad_input() -> None:
+    reg = [exact_markers(s) for s in REGISTRATION]
+    with pytest.raises(BadInput, match="not registered"):
+        StickFigureEstimator("perspective", NAO_CAMERA).estimate(reg[0])
+    with pytest.raises(BadInput, match="needs 10 frames, got 9"):
+        StickFigureEstimator("thesis").register(reg[:9])
+    broken = reg[:4] + [Markers(reg[4].shoulder, None, reg[4].wrist, ("ok", "missing", "ok"))]
+    with pytest.raises(BadInput, match="frame 4 lacks a marker"):
+        StickFigureEstimator("thesis").register(broken + reg[5:])
+    with pytest.raises(BadInput, match="unknown stick-figure method 'magic'"):
+        StickFigureEstimator("magic", NAO_CAMERA)
+    with pytest.raises(BadInput, match="needs a Camera"):
+        StickFigureEstimator("perspective")
+    est = StickFigureEstimator("thesis").register(reg)
+    nan = Marker((float("nan"), 1.0), 10.0)
+    with pytest.raises(BadInput, match="finite"):
+        est.estimate(Markers(nan, reg[0].elbow, reg[0].wrist, ("ok",) * 3))

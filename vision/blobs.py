@@ -1,0 +1,130 @@
+"""Blobs: 8-connected components of one colour class, each approximated by an ellipse.
+
+Thesis §4.3, Fig. 4.6; DESIGN.md §6. Components come from ``cv2.connectedComponentsWithStats``
+on a per-class mask (only of the classes asked for, only inside the bounding box of that class's
+pixels); the ellipse comes from the component's
+second central moments (computed only inside its bounding box): with covariance eigenvalues
+l1 >= l2, the ellipse of the same second moments has semi-axes 2*sqrt(l1) and 2*sqrt(l2), so
+``major_axis_px = 4*sqrt(l1)`` and ``minor_axis_px = 4*sqrt(l2)`` are full axis lengths. A
+filled ellipse of axes (2a, 2b) gives back (2a, 2b).
+
+Pixel convention as in `vision.camera`: the centre of pixel (column i, row j) is (u, v) = (i, j).
+``orientation_rad`` is the major axis's angle from +u, counter-clockwise as seen on the screen
+(the thesis's ``atan2(-dv, du)`` convention), in (-pi/2, pi/2].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.errors import BadInput
+
+
+@dataclass(frozen=True)
+class Blob:
+    """One connected region of one colour class."""
+
+    colour: int  # class index in the colour table
+    centre_px: tuple[float, float]  # (u, v), sub-pixel centroid
+    area_px: int  # pixel count
+    orientation_rad: float  # major axis vs +u, counter-clockwise on screen, (-pi/2, pi/2]
+    major_axis_px: float  # full length 2a of the equal-moment ellipse
+    minor_axis_px: float  # full length 2b
+    bbox_px: tuple[int, int, int, int]  # (u0, v0, width, height), inclusive of u0, v0
+
+    @property
+    def aspect(self) -> float:
+        """minor / major axis in (0, 1]; 1 for a disc."""
+        return self.minor_axis_px / self.major_axis_px if self.major_axis_px > 0 else 1.0
+
+
+def _check_classes(classes: NDArray) -> NDArray[np.uint8]:
+    if not isinstance(classes, np.ndarray):
+        raise BadInput(f"a class image is a numpy array, got {type(classes).__name__}")
+    if classes.dtype != np.uint8 or classes.ndim != 2 or 0 in classes.shape:
+        raise BadInput(f"a class image is (H, W) uint8, got {classes.dtype} {classes.shape}")
+    return classes
+
+
+def ellipse_from_mask(mask: NDArray[np.uint8]) -> tuple[float, float, float, float, float, int]:
+    """(u, v, orientation_rad, major_px, minor_px, area) of the nonzero pixels of a 2-D mask."""
+    m = cv2.moments(mask, binaryImage=True)
+    area = m["m00"]
+    if area <= 0:
+        raise BadInput("an ellipse needs at least one pixel")
+    u = m["m10"] / area
+    v = m["m01"] / area
+    cuu = m["mu20"] / area + 1.0 / 12.0  # + the variance of a unit pixel: exact for areas
+    cvv = m["mu02"] / area + 1.0 / 12.0
+    cuv = m["mu11"] / area
+    half_diff = 0.5 * (cuu - cvv)
+    root = np.hypot(half_diff, cuv)
+    mean = 0.5 * (cuu + cvv)
+    l1, l2 = mean + root, max(mean - root, 0.0)
+    # major-axis angle in image coordinates (v down), then flip to counter-clockwise on screen
+    theta_img = 0.5 * np.arctan2(2.0 * cuv, cuu - cvv)
+    orient = -theta_img
+    if orient <= -np.pi / 2:
+        orient += np.pi
+    elif orient > np.pi / 2:
+        orient -= np.pi
+    return float(u), float(v), float(orient), 4.0 * np.sqrt(l1), 4.0 * np.sqrt(l2), int(area)
+
+
+def find_blobs(
+    classes: NDArray[np.uint8],
+    min_area: int = 4,
+    colours: Iterable[int] | None = None,
+) -> list[Blob]:
+    """Blobs of each colour class, 8-connected, with at least ``min_area`` pixels.
+
+    Parameters
+    ----------
+    classes : ndarray (H, W) uint8
+        A class image from `ColourTable.classify`.
+    min_area : int
+        Minimum pixel count of a blob.
+    colours : iterable of int, optional
+        The classes to look at (default: every class present except 0, "none"). Asking only
+        for the marker classes is what keeps the pipeline fast.
+
+    Returns
+    -------
+    list of Blob
+        Sorted by colour, then by decreasing area.
+    """
+    classes = _check_classes(classes)
+    if int(min_area) != min_area or min_area < 1:
+        raise BadInput(f"min_area must be a positive integer, got {min_area}")
+    if colours is None:
+        present = np.flatnonzero(np.bincount(classes.reshape(-1), minlength=256))
+        colours = [int(c) for c in present if c != 0]
+    blobs: list[Blob] = []
+    for c in colours:
+        c = int(c)
+        if not 0 <= c <= 255:
+            raise BadInput(f"colour class index must be in 0..255, got {c}")
+        mask = (classes == c).view(np.uint8)
+        # label only the bounding box of this colour's pixels: markers are compact, so this is
+        # usually a small window of the frame
+        bx, by, bw, bh = cv2.boundingRect(mask)
+        if bw == 0 or bh == 0:
+            continue
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(
+            mask[by : by + bh, bx : bx + bw], connectivity=8, ltype=cv2.CV_32S)
+        if n <= 1:
+            continue
+        areas = stats[1:, cv2.CC_STAT_AREA]
+        for k in (np.flatnonzero(areas >= min_area) + 1)[np.argsort(-areas[areas >= min_area],
+                                                                   kind="stable")]:
+            x0, y0, w, h = (int(s) for s in stats[k, :4])
+            roi = (labels[y0 : y0 + h, x0 : x0 + w] == k).view(np.uint8)
+            u, v, orient, major, minor, area = ellipse_from_mask(roi)
+            x0, y0 = x0 + bx, y0 + by
+            blobs.append(Blob(c, (u + x0, v + y0), area, orient, major, minor, (x0, y0, w, h)))
+    return blobs

@@ -1,0 +1,206 @@
+"""Markers: which blob is the shoulder, the elbow and the wrist, or why none is.
+
+Thesis §4.6.1: the centre of the green blob is the shoulder, red the elbow, yellow the wrist.
+The marker of a joint is the largest *plausible* blob of its colour (DESIGN.md §6): at least
+``min_area_px`` pixels and roughly round (minor/major axis >= ``min_aspect``; markers are
+spheres). It is never guessed:
+
+- ``"missing"``: no plausible blob of that colour;
+- ``"ambiguous"``: the second plausible blob is at least ``ambiguity_ratio`` times the area of
+  the largest (two comparable blobs: which is the marker is not known);
+- ``"ok"``: one clear winner;
+- ``"interpolated"``: set only by `bridge_gaps`, which fills a gap of at most
+  ``MAX_GAP_FRAMES`` frames linearly between good frames on both sides. Bridging needs the
+  frame after the gap, so it is a batch step (logs) or costs that many frames of latency live.
+
+The frame's overall status is "ok" if all three markers are ok, else the worst of its markers
+in the order missing > ambiguous > interpolated > ok.
+
+Partial occlusion: when two chosen markers' discs touch in the image (centre distance below the
+sum of their equivalent radii sqrt(area / pi) plus ``TOUCH_MARGIN_PX``), the nearer one may hide
+part of the other, biasing its centre and area. Both joints are listed in ``Markers.touching``;
+the markers are still reported (the bias is bounded by the marker radius), and the stick-figure
+estimator flags such frames.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vision.blobs import Blob, find_blobs
+from vision.errors import BadInput
+
+JOINTS: tuple[str, str, str] = ("shoulder", "elbow", "wrist")
+#: Marker colours by joint (class names of the colour table), thesis §4.6.1.
+MARKER_COLOURS: dict[str, str] = {"shoulder": "green", "elbow": "red", "wrist": "yellow"}
+
+OK = "ok"
+INTERPOLATED = "interpolated"
+AMBIGUOUS = "ambiguous"
+MISSING = "missing"
+_SEVERITY = {OK: 0, INTERPOLATED: 1, AMBIGUOUS: 2, MISSING: 3}
+
+#: Longest run of bad frames that `bridge_gaps` fills by interpolation (at 15 fps: 0.2 s).
+MAX_GAP_FRAMES = 3
+#: Extra gap (pixels) under which two marker discs count as touching.
+TOUCH_MARGIN_PX = 1.5
+
+
+@dataclass(frozen=True)
+class Marker:
+    """One joint's marker in one frame: blob centre (u, v) in pixels and its area."""
+
+    centre_px: tuple[float, float]
+    area_px: float
+    status: str = OK  # OK or INTERPOLATED
+
+
+@dataclass(frozen=True)
+class Markers:
+    """One frame's three markers; a joint whose marker is missing or ambiguous is None."""
+
+    shoulder: Marker | None
+    elbow: Marker | None
+    wrist: Marker | None
+    joint_status: tuple[str, str, str]  # per joint, in JOINTS order
+    touching: tuple[str, ...] = ()  # joints whose marker discs touch another's (occlusion risk)
+
+    @property
+    def status(self) -> str:
+        return max(self.joint_status, key=_SEVERITY.__getitem__)
+
+    @property
+    def complete(self) -> bool:
+        """All three markers are known (ok or interpolated)."""
+        return all(m is not None for m in (self.shoulder, self.elbow, self.wrist))
+
+    def marker(self, joint: str) -> Marker | None:
+        if joint not in JOINTS:
+            raise BadInput(f"unknown joint {joint!r}; known: {', '.join(JOINTS)}")
+        return getattr(self, joint)
+
+    def describe(self) -> str:
+        """e.g. ``"missing: elbow"`` or ``"ok"``."""
+        bad = [f"{j} {s}" for j, s in zip(JOINTS, self.joint_status, strict=True) if s != OK]
+        return OK if not bad else f"{self.status}: " + ", ".join(bad)
+
+
+def find_markers(
+    blobs: Sequence[Blob],
+    colour_index: Mapping[str, int],
+    min_area_px: int = 4,
+    min_aspect: float = 0.4,
+    ambiguity_ratio: float = 0.5,
+) -> Markers:
+    """Choose each joint's marker among the blobs (see the module doc for the rules).
+
+    ``colour_index`` maps a joint name to the class index of its marker colour, e.g.
+    ``marker_colour_index(table)``.
+    """
+    missing = [j for j in JOINTS if j not in colour_index]
+    if missing:
+        raise BadInput(f"no marker colour given for {', '.join(missing)}")
+    if not 0.0 < ambiguity_ratio <= 1.0:
+        raise BadInput(f"ambiguity_ratio must be in (0, 1], got {ambiguity_ratio}")
+    found: dict[str, Marker | None] = {}
+    status: list[str] = []
+    for joint in JOINTS:
+        c = colour_index[joint]
+        cand = sorted((b for b in blobs if b.colour == c and b.area_px >= min_area_px
+                       and b.aspect >= min_aspect), key=lambda b: -b.area_px)
+        if not cand:
+            found[joint] = None
+            status.append(MISSING)
+        elif len(cand) > 1 and cand[1].area_px >= ambiguity_ratio * cand[0].area_px:
+            found[joint] = None
+            status.append(AMBIGUOUS)
+        else:
+            found[joint] = Marker(cand[0].centre_px, float(cand[0].area_px))
+            status.append(OK)
+    return Markers(found["shoulder"], found["elbow"], found["wrist"], tuple(status),
+                   touching_joints(found))
+
+
+def touching_joints(markers: Mapping[str, Marker | None]) -> tuple[str, ...]:
+    """Joints whose marker disc touches another marker's disc in the image (see module doc)."""
+    out: set[str] = set()
+    for i, a in enumerate(JOINTS):
+        for b in JOINTS[i + 1 :]:
+            ma, mb = markers.get(a), markers.get(b)
+            if ma is None or mb is None:
+                continue
+            gap = math.dist(ma.centre_px, mb.centre_px)
+            reach = math.sqrt(ma.area_px / math.pi) + math.sqrt(mb.area_px / math.pi)
+            if gap < reach + TOUCH_MARGIN_PX:
+                out.update((a, b))
+    return tuple(j for j in JOINTS if j in out)
+
+
+def marker_colour_index(class_names: Sequence[str],
+                        colours: Mapping[str, str] = MARKER_COLOURS) -> dict[str, int]:
+    """Joint -> class index, from a colour table's class names; an unknown colour is BadInput."""
+    names = list(class_names)
+    out = {}
+    for joint in JOINTS:
+        name = colours.get(joint)
+        if name not in names:
+            raise BadInput(f"marker colour {name!r} of the {joint} is not a class of the colour "
+                           f"table ({', '.join(names)})")
+        out[joint] = names.index(name)
+    return out
+
+
+def bridge_gaps(frames: Sequence[Markers], max_gap: int = MAX_GAP_FRAMES) -> list[Markers]:
+    """Fill runs of at most ``max_gap`` frames where a marker is unknown, per joint, linearly.
+
+    A run is filled only when the frames on both sides have that marker; filled markers get
+    status ``"interpolated"``. Longer gaps, and gaps at the start or end, stay as they are.
+    """
+    if max_gap < 0:
+        raise BadInput(f"max_gap must be >= 0, got {max_gap}")
+    out = list(frames)
+    n = len(out)
+    for j, joint in enumerate(JOINTS):
+        t = 0
+        while t < n:
+            if getattr(out[t], joint) is not None:
+                t += 1
+                continue
+            start = t
+            while t < n and getattr(out[t], joint) is None:
+                t += 1
+            end = t  # first frame after the gap (or n)
+            if start == 0 or end == n or end - start > max_gap:
+                continue
+            a = getattr(out[start - 1], joint)
+            b = getattr(out[end], joint)
+            for k in range(start, end):
+                w = (k - start + 1) / (end - start + 1)
+                m = Marker(
+                    (a.centre_px[0] + w * (b.centre_px[0] - a.centre_px[0]),
+                     a.centre_px[1] + w * (b.centre_px[1] - a.centre_px[1])),
+                    a.area_px + w * (b.area_px - a.area_px),
+                    INTERPOLATED,
+                )
+                st = list(out[k].joint_status)
+                st[j] = INTERPOLATED
+                fk = replace(out[k], **{joint: m}, joint_status=tuple(st))
+                out[k] = replace(fk, touching=touching_joints({j: getattr(fk, j) for j in JOINTS}))
+    return out
+
+
+def markers_from_classes(
+    classes: NDArray[np.uint8],
+    colour_index: Mapping[str, int],
+    min_area_px: int = 4,
+    min_aspect: float = 0.4,
+    ambiguity_ratio: float = 0.5,
+) -> Markers:
+    """Class image -> Markers, looking for blobs of the three marker colours only (fast path)."""
+    blobs = find_blobs(classes, min_area=min_area_px, colours=sorted(set(colour_index.values())))
+    return find_markers(blobs, colour_index, min_area_px, min_aspect, ambiguity_ratio)
