@@ -25,6 +25,9 @@ from sim_models.generate import marker_link, urdf_path
 
 SIM_DT_S = 1.0 / 240.0  # PyBullet's default physics step
 NEAR_M, FAR_M = 0.05, 20.0
+# Towards the light: from behind the robot, a little above and to its left, so the demonstrator's
+# white board is lit almost head-on and looks brighter than the brightest (yellow) marker.
+LIGHT_DIRECTION = (-1.0, 0.3, 0.6)
 
 
 @dataclass(frozen=True)
@@ -43,6 +46,7 @@ class RenderedView:
 
     rgb: NDArray[np.uint8]  # (H, W, 3)
     marker_index: NDArray[np.int8]  # (H, W): index into `markers`, -1 where no marker shows
+    object_ids: NDArray[np.int32]  # (H, W): the body each pixel shows (-1: background)
     markers: tuple[Marker, ...]  # of the body the labels refer to
     marker_positions: dict[str, NDArray[np.float64]]  # role -> (3,) true centre in V, metres
     camera_pose: NDArray[np.float64]  # 4x4 camera link pose in V (x forward, z up)
@@ -98,7 +102,7 @@ class World:
             self.add_body("demonstrator", load_robot("demonstrator"), tuple(self.demo_origin))
             bx, by, bz = scene.demo_board_xyz_m
             self.demo_board_origin = self.demo_origin + np.array([bx, by, bz])
-            self._load_urdf("board", tuple(self.demo_board_origin))
+            self.demo_board_uid = self._load_urdf("board", tuple(self.demo_board_origin))
         self.robot_board_origin = np.array(scene.robot_board_xyz_m)
 
     def add_robot_board(self) -> None:
@@ -120,8 +124,9 @@ class World:
         floor = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=[6, 6, 0.01],
                                     rgbaColor=[0.55, 0.5, 0.45, 1])
         c.createMultiBody(baseVisualShapeIndex=floor, basePosition=[2, 0, s.floor_z_m])
+        # a bright wall: like the board, brighter than the yellow marker (see LIGHT_DIRECTION)
         wall = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=[0.01, 6, 3],
-                                   rgbaColor=[0.78, 0.76, 0.7, 1])
+                                   rgbaColor=[0.96, 0.95, 0.92, 1])
         c.createMultiBody(baseVisualShapeIndex=wall, basePosition=[s.wall_x_m, 0, 0.5])
 
     def add_body(self, key: str, robot: Robot, xyz: tuple[float, float, float],
@@ -192,7 +197,7 @@ class World:
         _, _, rgba, _, seg = self.client.getCameraImage(
             w, h, viewMatrix=view, projectionMatrix=projection_matrix(spec.hfov_deg,
                                                                       spec.vfov_deg, w, h),
-            renderer=pybullet.ER_TINY_RENDERER, shadow=0, lightDirection=[-1.0, 0.5, 2.0],
+            renderer=pybullet.ER_TINY_RENDERER, shadow=0, lightDirection=LIGHT_DIRECTION,
             flags=pybullet.ER_SEGMENTATION_MASK_OBJECT_AND_LINKINDEX)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[..., :3].copy()
         seg = np.asarray(seg, dtype=np.int64).reshape(h, w)
@@ -205,7 +210,8 @@ class World:
             link_id = body.link_index[marker_link(m.arm, m.role)]
             index[(obj == body.uid) & (link == link_id) & (seg >= 0)] = i
             positions[m.role] = self.link_pose(target, marker_link(m.arm, m.role))[:3, 3]
-        return RenderedView(rgb=rgb, marker_index=index, markers=markers,
+        object_ids = np.where(seg >= 0, obj, -1).astype(np.int32)
+        return RenderedView(rgb=rgb, marker_index=index, object_ids=object_ids, markers=markers,
                             marker_positions=positions, camera_pose=pose)
 
 

@@ -22,5 +22,5 @@ def run(args) -> int:
 
     args.out.mkdir(parents=True, exist_ok=True)
     print(save_camera_view(args.out / "camera_view.png", Scene(),
-                           np.radians([20.0, 25.0, 0.0, 30.0])))
+                           np.radians([-60.0, 10.0, 43.0, 118.0])))  # drawing the circle
     return 0

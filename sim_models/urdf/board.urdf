@@ -6,7 +6,7 @@
     <visual name="board_0">
       <origin xyz="0.005 0 0" rpy="0 0 0"/>
       <geometry><box size="0.01 1.2 0.9"/></geometry>
-      <material name="board_0_mat"><color rgba="0.93 0.93 0.9 1"/></material>
+      <material name="board_0_mat"><color rgba="1 1 1 1"/></material>
     </visual>
   </link>
 </robot>

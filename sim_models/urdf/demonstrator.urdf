@@ -38,7 +38,7 @@
     <visual name="RForeArm_0">
       <origin xyz="0 -0.135 0" rpy="1.57079632679 0 0"/>
       <geometry><cylinder radius="0.014" length="0.27"/></geometry>
-      <material name="RForeArm_0_mat"><color rgba="0.9 0.75 0.6 1"/></material>
+      <material name="RForeArm_0_mat"><color rgba="0.25 0.3 0.45 1"/></material>
     </visual>
   </link>
   <link name="r_wrist">
