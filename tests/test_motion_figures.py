@@ -77,18 +77,18 @@ def test_tremor_is_seeded_in_plane_and_of_the_given_size():
 
 @pytest.mark.parametrize("kind", FIGURES)
 def test_default_figures_keep_the_arm_visible_from_behind(kind):
-    """Seen from behind (the y-z plane), no segment is foreshortened below 3/4 of its length,
+    """Seen from behind (the y-z plane), no segment is foreshortened below half its length,
     elbow and wrist stay right of the shoulder, and the segments never fold onto each other."""
     geo = ArmGeometry()
     m = make_figure(FigureSpec(kind))
     elbow, wrist = m.joint_points(geo.upper_arm_m, geo.forearm_m)
-    assert np.min(np.linalg.norm(m.upper[:, 1:], axis=1)) > 0.75
-    assert np.min(np.linalg.norm(m.lower[:, 1:], axis=1)) > 0.75
+    assert np.min(np.linalg.norm(m.upper[:, 1:], axis=1)) > 0.5
+    assert np.min(np.linalg.norm(m.lower[:, 1:], axis=1)) > 0.5
     assert np.max(elbow[:, 1]) < -0.05 and np.max(wrist[:, 1]) < -0.05
     fold = angle_between_deg(
         np.c_[np.zeros(m.n_frames), m.upper[:, 1:]], np.c_[np.zeros(m.n_frames), m.lower[:, 1:]]
     )
-    assert 25.0 < fold.min() and fold.max() < 155.0
+    assert 10.0 < fold.min() and fold.max() < 155.0
     assert np.all(m.upper[:, 0] >= 0) and np.all(m.lower[:, 0] >= 0)  # q >= 0 (thesis)
 
 
@@ -187,3 +187,21 @@ def test_parse_figure_spec():
     ]:
         with pytest.raises(BadInput, match=message):
             parse_figure_spec(bad)
+
+
+@pytest.mark.parametrize("robot", ["nao", "nao-v5"])
+@pytest.mark.parametrize("kind", FIGURES)
+def test_the_nao_can_make_every_default_figure(kind, robot):
+    """The board defaults leave every joint of both Naos at least 5° inside its limits."""
+    from robotlib.inverse.closed_form import ClosedFormInverse
+    from robotlib.robots import load_robot
+    from vision.stick_figure import direction_to_rq, stick_error_deg
+
+    arm = load_robot(robot).arm("right")
+    m = make_figure(FigureSpec(kind))
+    stick = np.concatenate([direction_to_rq(m.upper), direction_to_rq(m.lower)], axis=1)
+    q = ClosedFormInverse(arm).solve(stick).q
+    assert stick_error_deg(arm.stick(q), stick).max() < 1e-6
+    lim = arm.limits
+    margin = np.degrees(np.minimum(q - lim[:, 0], lim[:, 1] - q))
+    assert margin.min() > 5.0

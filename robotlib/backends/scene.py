@@ -17,9 +17,9 @@ class Scene:
     robot: str = "nao"
     demonstrator_xy_m: tuple[float, float] = (1.8, 0.2)  # the puppet's torso frame origin
     # the demonstrator's board centre, in their body frame (origin between the shoulders): the
-    # plane 0.20 m ahead of the right shoulder where the scripted figures are drawn
+    # plane 0.40 m ahead of the right shoulder where the scripted figures are drawn
     # (robotlib.motion.figures.Board), centred on the drawing area
-    demo_board_xyz_m: tuple[float, float, float] = (0.20, -0.49, 0.0)
+    demo_board_xyz_m: tuple[float, float, float] = (0.40, -0.44, 0.0)
     # the robot's board, in V: a vertical plane in front of the robot's right hand
     robot_board_xyz_m: tuple[float, float, float] = (0.16, -0.10, 0.10)
     head_yaw_rad: float = 0.0

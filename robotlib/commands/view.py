@@ -14,7 +14,8 @@ def _angles(text: str) -> np.ndarray:
     try:
         values = np.radians([float(v) for v in text.split(",")])
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected four numbers in degrees, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected four numbers in degrees, got {text!r}") from None
     if values.shape != (4,) or not np.all(np.isfinite(values)):
         raise argparse.ArgumentTypeError(f"expected four finite numbers in degrees, got {text!r}")
     return values

@@ -31,17 +31,22 @@ FIGURES: tuple[str, ...] = ("hline", "vline", "circle")
 class Board:
     """Where the board is, relative to the right shoulder, in the body frame (x fwd, y left, z up).
 
-    The defaults put the drawing area ahead of the shoulder, to its right and a little below
-    it, so that from behind (the robot's view) the elbow hangs out to the right of the torso
-    and the forearm and upper arm never fold onto one another in the image. They were chosen on
-    a grid (board distance, origin, swivel) for the default 0.20 m figures: every segment then
-    shows at least about 3/4 of its length from behind, elbow and wrist stay right of the
-    shoulder, and the image angle between the segments stays within 25..155 degrees
-    (tests/test_motion_figures.py checks this).
+    The defaults put the drawing area ahead of the shoulder and to its right, chosen on a grid
+    (board distance, origin, swivel) for the default 0.20 m figures under two constraints:
+
+    - the Nao must be able to make the same stick figures: its elbow roll stops at 89.5° (V3.2)
+      and 88.5° (V5), so the demonstrator's elbow may not bend much more than that, and its
+      elbow yaw stops at ±119.5°. At 0.40 m ahead and 0.25 m to the right, with a 15° swivel,
+      every figure is reachable with at least 6.4° (V3.2) and 5.1° (V5) to spare on every
+      joint, and the wrist stays 4 cm inside the arm's reach; at 0.20 m the elbow bends to 118°
+      and the Nao cannot follow (the circle came out 19° wrong in the forearm);
+    - the arm must stay visible from behind: every segment then shows at least about half of
+      its length, elbow and wrist stay right of the shoulder, and the forearm and upper arm
+      never fold onto one another in the image (tests/test_motion_figures.py checks this).
     """
 
-    distance_m: float = 0.20  # the board plane is x = distance_m ahead of the right shoulder
-    origin_y_m: float = -0.30  # board origin (u = v = 0): this far to the left (+) / right (-)
+    distance_m: float = 0.40  # the board plane is x = distance_m ahead of the right shoulder
+    origin_y_m: float = -0.25  # board origin (u = v = 0): this far to the left (+) / right (-)
     origin_z_m: float = 0.0  # and this far above (+) / below (-) the shoulder
 
     def to_body(self, uv_m: ArrayLike) -> NDArray[np.float64]:

@@ -1,0 +1,51 @@
+"""`robotlib imitate`: the demonstrator draws, the robot watches through its camera and
+redraws; results and plots are written to --out (metrics.json, drawing.png, joints.png)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from robotlib.errors import BadInput
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--perception", choices=("thesis", "perspective", "oracle"),
+                   default="perspective", help="stick-figure perception (default: perspective)")
+    p.add_argument("--robot", choices=("nao", "nao-v5"), default="nao")
+    p.add_argument("--backend", choices=("pybullet", "kinematic"), default="pybullet")
+    p.add_argument("--inverse", choices=("nets", "closed-form"), default="nets",
+                   help="the thesis's neural inverse models, or the exact closed form")
+    p.add_argument("--colour-table", type=Path, help="colour table file (default: the trained "
+                   "default)")
+    p.add_argument("--inverse-models", type=Path, help="inverse model file (default: the "
+                   "trained default for the robot)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("imitate", help="watch a demonstration and redraw it", description=__doc__)
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--figure", choices=("hline", "vline", "circle"))
+    src.add_argument("--motion", type=Path, help="a recorded motion: .bvh, .c3d or .trc")
+    p.add_argument("--markers", help="ROLE=NAME,... names of the recording's points "
+                   "(roles: right_shoulder, right_elbow, right_wrist, left_shoulder, pelvis)")
+    add_common(p)
+    p.add_argument("--no-log", action="store_true", help="do not write the perception log")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from robotlib.imitation.job import run_imitation
+    from robotlib.imitation.run import ImitationConfig
+
+    if args.markers and not args.motion:
+        raise BadInput("--markers names the points of a --motion recording")
+    config = ImitationConfig(
+        figure=args.figure, motion_path=args.motion, markers=args.markers,
+        perception=args.perception, robot=args.robot, backend=args.backend,
+        inverse=args.inverse, seed=args.seed, colour_table=args.colour_table,
+        inverse_models=args.inverse_models)
+    run_imitation(config, args.out, write_log=not args.no_log)
+    return 0

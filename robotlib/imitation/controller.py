@@ -1,0 +1,63 @@
+"""The controller: drive a robot backend through joint targets, then stop (thesis 4.6.4).
+
+It commands each target in turn and steps the backend until every joint is within
+``tolerance_rad`` of it or ``timeout_s`` passes, then moves on; after the last target it stops.
+Joint limits and the speed limit are the backend's: commands outside the limits are clamped by
+it and reported here. It never imports a simulator: it only knows `RobotBackend`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from robotlib.backends.base import RobotBackend
+from vision.errors import BadInput
+
+
+@dataclass(frozen=True)
+class Execution:
+    """What the robot did: the joints at every control step and when each target was met."""
+
+    times_s: NDArray[np.float64]  # (S,) control step times
+    measured: NDArray[np.float64]  # (S, J) joints at each step, radians
+    commanded: NDArray[np.float64]  # (S, J) the target in force at each step
+    reached: NDArray[np.float64]  # (M, J) joints when each target was met (or timed out)
+    reached_in_time: NDArray[np.bool_]  # (M,)
+    clamped_targets: tuple[int, ...]  # indices of targets that the backend clamped
+
+
+def execute(backend: RobotBackend, targets: ArrayLike, dt_s: float = 1.0 / 30.0,
+            tolerance_rad: float = np.radians(0.5), timeout_s: float = 3.0,
+            on_step: Callable[[float, NDArray[np.float64]], None] | None = None) -> Execution:
+    """Reach each target in turn; ``on_step(time, joints)`` sees every control step."""
+    t = np.asarray(targets, dtype=float)
+    if t.ndim != 2 or t.shape[1] != len(backend.joint_names) or len(t) == 0:
+        raise BadInput(f"targets must be (M, {len(backend.joint_names)}), got {t.shape}")
+    times, measured, commanded, reached, in_time, clamped = [], [], [], [], [], []
+    for i, target in enumerate(t):
+        report = backend.command(target)
+        if report.clamped:
+            clamped.append(i)
+        goal = report.accepted
+        waited = 0.0
+        while True:
+            backend.step(dt_s)
+            waited += dt_s
+            q = backend.measured()
+            times.append(backend.time_s)
+            measured.append(q)
+            commanded.append(goal)
+            if on_step is not None:
+                on_step(backend.time_s, q)
+            done = np.max(np.abs(q - goal)) <= tolerance_rad
+            if done or waited >= timeout_s:
+                reached.append(q)
+                in_time.append(bool(done))
+                break
+    return Execution(times_s=np.array(times), measured=np.array(measured),
+                     commanded=np.array(commanded), reached=np.array(reached),
+                     reached_in_time=np.array(in_time), clamped_targets=tuple(clamped))

@@ -1,0 +1,106 @@
+"""The drawn figures: board projection, shape comparison and the shape classifier.
+
+DESIGN.md §8. Both boards are vertical planes facing their drawer (normal along x of the
+drawer's frame), so a hand path is projected on its board by keeping (y, z). On the board the
+coordinates are (u, v) = (-y, z): u to the drawer's right, v up, as the drawer sees it.
+
+- `shape_error`: resample both paths by arc length to 100 points, centre each and scale it to
+  unit RMS radius (rotation is not removed: a horizontal line must stay horizontal), then take
+  the RMS point distance. 0 means the same shape. A path traced the other way round has the
+  same shape, so the smaller of the two traversal directions counts.
+- `classify_path`: ``hline``, ``vline``, ``circle`` or ``other`` from the principal axes, the
+  closure and the spread of the radius.
+- `closure`: the start-end gap over the figure's size (its bounding-box diagonal).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vision.errors import BadInput
+
+RESAMPLE_POINTS = 100
+LINE_MAX_ASPECT = 0.25  # minor/major principal spread at most this: a line
+LINE_MAX_TILT_DEG = 30.0  # a line within this of horizontal or vertical
+CIRCLE_MIN_ASPECT = 0.5  # a circle's two spreads are comparable
+CIRCLE_MAX_CLOSURE = 0.3  # and it ends near where it started
+CIRCLE_MAX_RADIUS_CV = 0.35  # and its radius varies little about the centre
+CIRCLE_MIN_TURN_DEG = 270.0  # and it goes most of the way round
+
+
+def board_uv(points_m: ArrayLike) -> NDArray[np.float64]:
+    """Points (N, 3) in the drawer's frame -> board coordinates (N, 2): u = -y (right), v = z."""
+    p = np.asarray(points_m, dtype=float)
+    return np.stack([-p[:, 1], p[:, 2]], axis=-1)
+
+
+def _clean(path: ArrayLike, what: str) -> NDArray[np.float64]:
+    p = np.asarray(path, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise BadInput(f"{what}: a board path is (N, 2), got {p.shape}")
+    p = p[np.all(np.isfinite(p), axis=1)]
+    if len(p) < 2:
+        raise BadInput(f"{what}: a board path needs at least two finite points")
+    return p
+
+
+def resample_by_arc_length(path: ArrayLike, n: int = RESAMPLE_POINTS) -> NDArray[np.float64]:
+    """A path (N, 2) resampled to n points equally spaced along its length."""
+    p = _clean(path, "resample")
+    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] == 0:
+        return np.repeat(p[:1], n, axis=0)
+    t = np.linspace(0.0, s[-1], n)
+    return np.stack([np.interp(t, s, p[:, 0]), np.interp(t, s, p[:, 1])], axis=-1)
+
+
+def normalise(path: ArrayLike) -> NDArray[np.float64]:
+    """Centred and scaled to unit RMS radius (no rotation)."""
+    p = resample_by_arc_length(path)
+    p = p - p.mean(axis=0)
+    rms = np.sqrt(np.mean(np.sum(p**2, axis=1)))
+    return p / rms if rms > 0 else p
+
+
+def shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float:
+    """DESIGN.md §8's shape error between two board paths (0 = the same shape)."""
+    a, b = normalise(path_a), normalise(path_b)
+    forward = np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1)))
+    backward = np.sqrt(np.mean(np.sum((a - b[::-1]) ** 2, axis=1)))
+    return float(min(forward, backward))
+
+
+def closure(path: ArrayLike) -> float:
+    """Start-end gap divided by the figure's size (its bounding-box diagonal)."""
+    p = _clean(path, "closure")
+    size = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
+    return float(np.linalg.norm(p[-1] - p[0]) / size) if size > 0 else 0.0
+
+
+def classify_path(path: ArrayLike) -> str:
+    """``hline``, ``vline``, ``circle`` or ``other``."""
+    p = resample_by_arc_length(path)
+    c = p - p.mean(axis=0)
+    evals, evecs = np.linalg.eigh(np.cov(c.T))
+    major, minor = np.sqrt(np.maximum(evals[::-1], 0.0))
+    if major == 0:
+        return "other"
+    aspect = minor / major
+    if aspect <= LINE_MAX_ASPECT:
+        axis = evecs[:, 1]
+        tilt = np.degrees(np.arctan2(abs(axis[1]), abs(axis[0])))
+        if tilt <= LINE_MAX_TILT_DEG:
+            return "hline"
+        if tilt >= 90.0 - LINE_MAX_TILT_DEG:
+            return "vline"
+        return "other"
+    radius = np.linalg.norm(c, axis=1)
+    angle = np.unwrap(np.arctan2(c[:, 1], c[:, 0]))
+    turn = abs(np.degrees(angle[-1] - angle[0]))
+    if (aspect >= CIRCLE_MIN_ASPECT and closure(p) <= CIRCLE_MAX_CLOSURE
+            and radius.std() / radius.mean() <= CIRCLE_MAX_RADIUS_CV
+            and turn >= CIRCLE_MIN_TURN_DEG):
+        return "circle"
+    return "other"

@@ -1,0 +1,151 @@
+"""`robotlib imitate` as a library call: run, log, measure, plot and summarise."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from robotlib.imitation.drawing import board_uv
+from robotlib.imitation.plots import plot_drawing, plot_joints
+from robotlib.imitation.run import ImitationConfig, Watched, metrics, reproduce, watch
+from robotlib.robots import load_robot
+
+
+def _progress(desc: str, total: int):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="frame", file=sys.stderr, leave=False,
+                disable=None)
+
+
+def write_results(watched: Watched, config: ImitationConfig, out: Path,
+                  log_writer=None) -> dict:
+    """The second half of the job (shared with replay): reproduce, measure, plot."""
+    t0 = time.perf_counter()
+    bar = _progress("executing", 0)
+    steps = []
+
+    def on_step(t: float, q: np.ndarray) -> None:
+        steps.append((t, q))
+        bar.update(1)
+
+    rep = reproduce(watched, config, on_step=on_step)
+    bar.close()
+    m = metrics(watched, rep, config)
+    m["timing"]["reproduce_s"] = time.perf_counter() - t0
+    arm = load_robot(config.robot).arm("right")
+    if log_writer is not None:
+        _log_execution(log_writer, watched, rep, arm.joint_names)
+    demo = watched.demo
+    title = (f"{config.figure or config.motion_path.name}: {config.perception} perception, "
+             f"{config.inverse} inverse, {config.robot} on {config.backend}")
+    plot_drawing(out / "drawing.png", board_uv(demo.wrist_body_m[demo.drawing]),
+                 rep.drawn_uv, m, title)
+    # each control step is placed at the demonstration frame of the target it pursued
+    ex = rep.execution
+    step_target = np.searchsorted(np.cumsum(_steps_per_target(ex)), np.arange(len(ex.times_s)),
+                                  side="right")
+    step_frames = rep.target_frames[np.minimum(step_target, len(rep.target_frames) - 1)]
+    plot_joints(out / "joints.png", arm.joint_names, rep.joints_raw, rep.smoothed, rep.targets,
+                rep.target_frames, rep.joints_closed_form, ex.measured, step_frames, title)
+    return m
+
+
+def _steps_per_target(ex) -> np.ndarray:
+    """How many control steps the controller spent on each target."""
+    changes = np.flatnonzero(np.any(np.diff(ex.commanded, axis=0) != 0, axis=1)) + 1
+    bounds = np.concatenate([[0], changes, [len(ex.commanded)]])
+    counts = np.diff(bounds)
+    if len(counts) < len(ex.reached):  # consecutive equal targets
+        counts = np.concatenate([counts, np.zeros(len(ex.reached) - len(counts), dtype=int)])
+    return counts[: len(ex.reached)]
+
+
+def _log_execution(writer, watched: Watched, rep, names) -> None:
+    t_end = watched.demo.n_frames / watched.demo.motion.fps
+    base_ns = int(round(t_end * 1e9))
+    ex = rep.execution
+    for i, target in enumerate(rep.targets):
+        writer.write("/robot/joint_targets", {"names": list(names),
+                                              "positions_rad": [float(x) for x in target],
+                                              "target_index": i}, base_ns + i)
+    for t, q in zip(ex.times_s, ex.measured, strict=True):
+        writer.write("/robot/joint_state", {"names": list(names),
+                                            "positions_rad": [float(x) for x in q]},
+                     base_ns + len(rep.targets) + int(round(t * 1e9)))
+    writer.write("/controller/state", {"state": "done", "detail":
+                                       f"{int(ex.reached_in_time.sum())}/{len(ex.reached)} "
+                                       "targets reached"},
+                 base_ns + len(rep.targets) + int(round(float(ex.times_s[-1]) * 1e9)) + 1)
+
+
+def summary_table(m: dict) -> str:
+    p, r, d = (m["perception"]["stick_error_deg"], m["reproduction"]["stick_error_deg"],
+               m["drawing"])
+
+    def f(x):
+        return "-" if x is None else f"{x:6.2f}"
+
+    rows = [
+        "                      upper   lower  overall   (mean angle error, deg)",
+        f"perception          {f(p['upper']['mean'])}  {f(p['lower']['mean'])}  "
+        f"{f(p['overall']['mean'])}",
+        f"reproduction        {f(r['upper']['mean'])}  {f(r['lower']['mean'])}  "
+        f"{f(r['overall']['mean'])}",
+        f"drawing: demonstrator '{d['demo_class']}', robot '{d['robot_class']}', "
+        f"shape error {d['shape_error']:.3f}, closure {d['closure']:.3f}",
+        f"inverse vs closed form: RMS {f(m['inverse']['joint_error_deg']['rms'])} deg; "
+        f"frames {m['frames']['with_figure']}/{m['frames']['demonstration']} perceived",
+    ]
+    return "\n".join(rows)
+
+
+def run_imitation(config: ImitationConfig, out: Path, write_log: bool = True) -> dict:
+    """The whole job; writes metrics.json, drawing.png, joints.png (and perception.mcap)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        from robotlib.errors import BadInput
+
+        raise BadInput(f"--out {out} exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    writer = None
+    if write_log and config.perception != "oracle":
+        from robotlib.imitation.recording import open_log
+
+        writer = open_log(out / "perception.mcap", config)
+    try:
+        bar = None
+
+        def progress(done: int, total: int) -> None:
+            nonlocal bar
+            if bar is None:
+                bar = _progress("watching", total)
+            bar.update(1)
+
+        on_frame = None
+        if writer is not None:
+            from robotlib.imitation.recording import frame_logger
+
+            on_frame = frame_logger(writer, config)
+        t0 = time.perf_counter()
+        watched = watch(config, on_frame=on_frame, progress=progress)
+        if bar is not None:
+            bar.close()
+        watched.timing["watch_s"] = time.perf_counter() - t0
+        m = write_results(watched, config, out, writer)
+    finally:
+        if writer is not None:
+            writer.close()
+    m["timing"]["total_s"] = time.perf_counter() - t_start
+    if writer is not None:
+        m["log"] = str(out / "perception.mcap")
+    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    print(summary_table(m))
+    print(f"wrote {out}/metrics.json, drawing.png, joints.png"
+          + (", perception.mcap" if writer is not None else ""))
+    return m

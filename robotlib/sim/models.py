@@ -1,0 +1,29 @@
+"""Loading the default trained artefacts, with a clear message when they are missing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from robotlib.models import DEFAULT_COLOUR_TABLE, inverse_model_path
+from robotlib.robots import Arm
+from vision.colour_table import ColourTable
+from vision.errors import BadInput
+
+
+def load_colour_table(path: Path | None = None) -> ColourTable:
+    path = DEFAULT_COLOUR_TABLE if path is None else Path(path)
+    if not path.is_file():
+        raise BadInput(f"colour table {path} not found: build the default one with `make models`"
+                       " (robotlib train colour-table)")
+    return ColourTable.load(path)
+
+
+def load_inverse_models(path: Path | None, arm: Arm):
+    from robotlib.inverse.nets import InverseModels
+
+    path = inverse_model_path(arm.robot.name, arm.name) if path is None else Path(path)
+    if not path.is_file():
+        raise BadInput(f"inverse models {path} not found: build the default ones with "
+                       "`make models` (robotlib train inverse)")
+    models = InverseModels.load(path)
+    return models

@@ -1,0 +1,61 @@
+"""Board paths: shape error, closure and the shape classifier."""
+
+import numpy as np
+import pytest
+
+from robotlib.imitation.drawing import board_uv, classify_path, closure, shape_error
+from vision.errors import BadInput
+
+T = np.linspace(0, 2 * np.pi, 80)
+CIRCLE = np.c_[0.1 * np.cos(T), 0.1 * np.sin(T)]
+HLINE = np.c_[np.linspace(-0.1, 0.1, 40), np.zeros(40)]
+VLINE = np.c_[np.zeros(40), np.linspace(-0.1, 0.1, 40)]
+
+
+def test_shape_error_ignores_position_scale_and_direction_not_rotation():
+    moved = CIRCLE * 2.5 + [0.3, -0.2]
+    assert shape_error(CIRCLE, moved) < 1e-3
+    assert shape_error(HLINE, HLINE[::-1] * 0.5) < 1e-9
+    assert shape_error(HLINE, VLINE) > 1.0  # a horizontal line must stay horizontal
+    assert shape_error(CIRCLE, HLINE) > 0.5
+
+
+def test_shape_error_grows_with_distortion():
+    ellipse = CIRCLE * [1.0, 0.8]
+    flatter = CIRCLE * [1.0, 0.5]
+    assert 0 < shape_error(CIRCLE, ellipse) < shape_error(CIRCLE, flatter)
+
+
+@pytest.mark.parametrize("path, expected", [
+    (HLINE, "hline"), (VLINE, "vline"), (CIRCLE, "circle"),
+    (np.c_[np.linspace(0, 0.2, 40), np.linspace(0, 0.2, 40)], "other"),  # diagonal
+    (np.r_[HLINE, np.c_[np.full(40, 0.1), np.linspace(0, 0.2, 40)]], "other"),  # an L
+    (CIRCLE[:40], "other"),  # half a circle
+])
+def test_classifier(path, expected):
+    assert classify_path(path) == expected
+
+
+def test_classifier_tolerates_tremor():
+    rng = np.random.default_rng(0)
+    for path, expected in ((HLINE, "hline"), (VLINE, "vline"), (CIRCLE, "circle")):
+        noisy = path + rng.normal(0, 0.004, path.shape)
+        assert classify_path(noisy) == expected
+
+
+def test_closure():
+    assert closure(CIRCLE) < 1e-9
+    assert closure(HLINE) == pytest.approx(1.0)
+
+
+def test_board_uv_is_the_drawers_view():
+    # a point to the drawer's right (-y) and up (+z) is at positive u and v
+    np.testing.assert_allclose(board_uv([[0.4, -0.2, 0.1]]), [[0.2, 0.1]])
+
+
+def test_bad_paths():
+    with pytest.raises(BadInput, match="at least two"):
+        shape_error([[0.0, 0.0]], CIRCLE)
+    with pytest.raises(BadInput, match=r"\(N, 2\)"):
+        classify_path(np.zeros((5, 3)))
+    assert classify_path(np.r_[CIRCLE, [[np.nan, np.nan]]]) == "circle"  # NaN rows dropped

@@ -1,0 +1,70 @@
+"""`robotlib imitate` end to end, against the simulator's ground truth."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from robotlib.cli import main
+
+
+def run_cli(tmp_path, *args):
+    out = tmp_path / "run"
+    code = main(["imitate", *args, "--out", str(out)])
+    return code, out
+
+
+def load_metrics(out):
+    return json.loads((out / "metrics.json").read_text())
+
+
+def test_oracle_kinematic_circle(tmp_path):
+    code, out = run_cli(tmp_path, "--figure", "circle", "--perception", "oracle",
+                        "--inverse", "closed-form", "--backend", "kinematic")
+    assert code == 0
+    m = load_metrics(out)
+    assert m["perception"]["stick_error_deg"]["overall"]["mean"] == 0.0
+    assert m["drawing"]["demo_class"] == m["drawing"]["robot_class"] == "circle"
+    assert m["drawing"]["shape_error"] <= 0.15
+    assert m["drawing"]["closure"] <= 0.1
+    # with exact perception and the exact inverse, only the smoothing and control remain
+    assert m["reproduction"]["stick_error_deg"]["overall"]["mean"] < 1.0
+    for name in ("drawing.png", "joints.png"):
+        assert (out / name).stat().st_size > 10_000
+
+
+def test_vision_pybullet_circle_with_closed_form(tmp_path):
+    """The full perception chain on rendered frames (the nets are tested separately)."""
+    code, out = run_cli(tmp_path, "--figure", "circle", "--inverse", "closed-form")
+    assert code == 0
+    m = load_metrics(out)
+    p = m["perception"]["stick_error_deg"]
+    assert p["upper"]["mean"] <= 3.0 and p["lower"]["mean"] <= 4.0
+    r = m["reproduction"]["stick_error_deg"]
+    assert r["upper"]["mean"] <= 6.0 and r["lower"]["mean"] <= 6.0
+    assert m["drawing"]["robot_class"] == "circle" and m["drawing"]["shape_error"] <= 0.15
+    assert (out / "perception.mcap").is_file()
+    assert m["frames"]["with_figure"] >= 0.9 * m["frames"]["demonstration"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--motion", "no/such/file.trc"], "no such file"),
+    (["--motion", "clip.xyz"], "unknown motion file type"),
+    (["--figure", "circle", "--markers", "right_wrist=RWRI"], "--markers"),
+])
+def test_bad_input_is_one_line_exit_2(tmp_path, args, message):
+    proc = subprocess.run([sys.executable, "-m", "robotlib.cli", "imitate", *args,
+                           "--out", str(tmp_path / "o")], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_out_must_be_a_folder(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["imitate", "--figure", "hline", "--perception", "oracle", "--inverse",
+                 "closed-form", "--backend", "kinematic", "--out", str(f)]) == 2
+    assert f.read_text() == "x"  # nothing lost
