@@ -1,13 +1,14 @@
 """`robotlib demo`: the main job on its embedded default (what `make demo` runs).
 
-Until the imitation chain lands, this renders the robot's camera view of the default scene.
+The simulated demonstrator draws the default circle; the simulated Nao watches through its top
+camera, perceives the stick figure (perspective method), converts it with the trained inverse
+models, smooths it and redraws the circle in PyBullet. Written to --out: metrics.json,
+drawing.png, joints.png, perception.mcap, and camera_view.png (one frame of what it saw).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-
-import numpy as np
 
 
 def register(sub) -> None:
@@ -18,9 +19,13 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from robotlib.backends.scene import Scene
+    from robotlib.imitation.job import run_imitation
+    from robotlib.imitation.run import ImitationConfig, demonstration
     from robotlib.sim.views import save_camera_view
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    print(save_camera_view(args.out / "camera_view.png", Scene(),
-                           np.radians([-60.0, 10.0, 43.0, 118.0])))  # drawing the circle
+    config = ImitationConfig(figure="circle")
+    run_imitation(config, args.out)
+    demo = demonstration(config)
+    middle = len(demo.demo_q) // 2
+    print(save_camera_view(args.out / "camera_view.png", Scene(), demo.demo_q[middle]))
     return 0

@@ -24,28 +24,38 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True, help="output folder")
 
 
-def register(sub) -> None:
-    p = sub.add_parser("imitate", help="watch a demonstration and redraw it", description=__doc__)
+def add_demonstration(p: argparse.ArgumentParser) -> None:
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--figure", choices=("hline", "vline", "circle"))
     src.add_argument("--motion", type=Path, help="a recorded motion: .bvh, .c3d or .trc")
     p.add_argument("--markers", help="ROLE=NAME,... names of the recording's points "
                    "(roles: right_shoulder, right_elbow, right_wrist, left_shoulder, pelvis)")
+    p.add_argument("--noise", type=float, default=2.0, metavar="SIGMA",
+                   help="camera noise on Y and U/V, 8-bit code values (default 2)")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("imitate", help="watch a demonstration and redraw it", description=__doc__)
+    add_demonstration(p)
     add_common(p)
     p.add_argument("--no-log", action="store_true", help="do not write the perception log")
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from robotlib.imitation.job import run_imitation
+def config_from_args(args):
     from robotlib.imitation.run import ImitationConfig
 
     if args.markers and not args.motion:
         raise BadInput("--markers names the points of a --motion recording")
-    config = ImitationConfig(
+    return ImitationConfig(
         figure=args.figure, motion_path=args.motion, markers=args.markers,
         perception=args.perception, robot=args.robot, backend=args.backend,
         inverse=args.inverse, seed=args.seed, colour_table=args.colour_table,
-        inverse_models=args.inverse_models)
-    run_imitation(config, args.out, write_log=not args.no_log)
+        inverse_models=args.inverse_models, noise_sigma=args.noise)
+
+
+def run(args) -> int:
+    from robotlib.imitation.job import run_imitation
+
+    run_imitation(config_from_args(args), args.out, write_log=not args.no_log)
     return 0

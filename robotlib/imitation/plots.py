@@ -62,10 +62,11 @@ def plot_joints(path: Path, joint_names: tuple[str, ...], raw: np.ndarray,
                 label="robot, measured")
         ax.set_ylabel(f"{joint_names[j]} (deg)")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="upper left", fontsize=7, ncol=5)
+    axes[0].legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), fontsize=8, ncol=5,
+                   frameon=False)
     axes[-1].set_xlabel("demonstration frame (15 fps); the robot's joints are shown at the "
                         "frame of the target it was reaching")
-    fig.suptitle(title)
-    fig.tight_layout()
+    fig.suptitle(title, y=0.995)
+    fig.tight_layout(rect=(0, 0, 1, 0.985))
     fig.savefig(path, dpi=100)
     plt.close(fig)

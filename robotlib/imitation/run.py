@@ -51,6 +51,7 @@ class ImitationConfig:
     max_speed_deg_s: float = 90.0
     target_step: int = 3  # every k-th smoothed frame becomes a target
     fps: float = 15.0
+    noise_sigma: float = 2.0  # camera noise on Y and on U/V, 8-bit code values
 
 
 @dataclass
@@ -124,11 +125,14 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
         return Watched(demo, perceived)
     from robotlib.backends.pybullet_backend import World
     from robotlib.backends.scene import Scene
-    from robotlib.sim.cameras import camera_model, to_frame
+    from robotlib.sim.cameras import NoiseModel, camera_model, to_frame
     from robotlib.sim.models import load_colour_table
 
     table = load_colour_table(config.colour_table)
     rng = np.random.default_rng(config.seed)
+    if not (np.isfinite(config.noise_sigma) and config.noise_sigma >= 0):
+        raise BadInput(f"--noise must be a number >= 0, got {config.noise_sigma}")
+    noise = NoiseModel(config.noise_sigma, config.noise_sigma)
     perceived: list[PerceivedFrame] = []
     render_s = 0.0
     with World(Scene(robot=config.robot)) as world:
@@ -140,7 +144,7 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
             world.set_joints("demonstrator", dict(zip(arm.joint_names, demo.demo_q[i],
                                                       strict=True)))
             view = world.render()
-            frame = to_frame(view.rgb, rng)
+            frame = to_frame(view.rgb, rng, noise)
             render_s += time.perf_counter() - t0
             camera = camera_model(spec, view.camera_pose)
             if vision is None:

@@ -1,0 +1,69 @@
+"""`robotlib train`: rebuild the trained artefacts from a seed (what `make models` runs).
+
+- ``colour-table``: a GRNN colour table from labelled rendered frames of the default scene
+  (or from image/mask pairs labelled with the station's labeler);
+- ``inverse``: the thesis's three inverse-model networks for a robot's arm;
+- ``all``: both, into robotlib/models/.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("train", help="rebuild trained artefacts from a seed",
+                       description=__doc__)
+    what = p.add_subparsers(dest="what", metavar="WHAT", required=True)
+    ct = what.add_parser("colour-table", help="train the colour table")
+    ct.add_argument("--frames", type=int, default=60, help="rendered training frames")
+    ct.add_argument("--seed", type=int, default=0)
+    ct.add_argument("--out", type=Path, help="table file (default: the project's default)")
+    ct.add_argument("--report", type=Path, help="folder for the sigma and resolution plots")
+    ct.set_defaults(func=run_colour_table)
+    inv = what.add_parser("inverse", help="train the inverse models")
+    inv.add_argument("--robot", choices=("nao", "nao-v5"), default="nao")
+    inv.add_argument("--seed", type=int, default=0)
+    inv.add_argument("--out", type=Path, help="model file (default: the project's default)")
+    inv.add_argument("--report", type=Path, help="folder for the learning curves")
+    inv.set_defaults(func=run_inverse)
+    al = what.add_parser("all", help="everything make models builds")
+    al.add_argument("--seed", type=int, default=0)
+    al.set_defaults(func=run_all)
+
+
+def run_colour_table(args) -> int:
+    from robotlib.models import DEFAULT_COLOUR_TABLE
+    from robotlib.sim.colour_training import train_default_colour_table
+
+    out = args.out or DEFAULT_COLOUR_TABLE
+    train_default_colour_table(out, n_frames=args.frames, seed=args.seed, report=args.report)
+    return 0
+
+
+def run_inverse(args) -> int:
+    from robotlib.inverse.nets import train_inverse_models
+    from robotlib.models import inverse_model_path
+    from robotlib.robots import load_robot
+
+    robot = load_robot(args.robot)
+    out = args.out or inverse_model_path(robot.name, "right")
+    models = train_inverse_models(robot=args.robot, arm="right", seed=args.seed,
+                                  progress=True, plot_dir=args.report)
+    models.save(out)
+    print(f"wrote {out}")
+    return 0
+
+
+def run_all(args) -> int:
+    import argparse
+
+    from robotlib.models import MODELS_DIR
+
+    report = MODELS_DIR.parent.parent / "out" / "models"
+    run_colour_table(argparse.Namespace(out=None, frames=60, seed=args.seed,
+                                        report=report / "colour-table"))
+    for robot in ("nao", "nao-v5"):
+        run_inverse(argparse.Namespace(robot=robot, seed=args.seed, out=None,
+                                       report=report / f"inverse-{robot}"))
+    return 0
