@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed
 SEED   ?= 0
 OUT    ?= out
 
-.PHONY: setup demo test test-all bench lint models clean
+.PHONY: setup demo test test-all bench lint models sample-logs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,16 @@ lint: setup
 
 models: setup
 	$(VENV)/bin/robotlib train all --seed $(SEED)
+
+# The sample perception logs of logs/: the three default figures, recorded by robotlib imitate
+# from SEED without sensor noise (noise makes frames incompressible: 11.7 MB against 0.3 MB for
+# the circle), each beside the metrics of the run that recorded it.
+sample-logs: setup
+	for f in hline vline circle; do \
+	  $(VENV)/bin/robotlib imitate --figure $$f --noise 0 --seed $(SEED) --out $(OUT)/sample-$$f \
+	  && cp $(OUT)/sample-$$f/perception.mcap logs/$$f.mcap \
+	  && cp $(OUT)/sample-$$f/metrics.json logs/$$f.metrics.json || exit 1; \
+	done
 
 clean:
 	rm -rf $(VENV) $(OUT) build *.egg-info .pytest_cache .ruff_cache

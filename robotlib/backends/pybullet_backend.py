@@ -9,7 +9,10 @@ the world with position control, its limits and a joint speed limit.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import contextlib
+import os
+import sys
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +79,25 @@ def projection_matrix(hfov_deg: float, vfov_deg: float, width_px: int, height_px
     return proj.T.reshape(-1).tolist()
 
 
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """PyBullet's C code prints banners ("argv[0]=") on our standard output; send them away."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. captured)
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
 class World:
     """The PyBullet scene. Use as a context manager, or call `close()`."""
 
@@ -83,7 +105,8 @@ class World:
                  ) -> None:
         """Build `scene` (the default scene of DESIGN.md §5); ``scene=None`` gives an empty
         world (floor and backdrop only) to which `add_body` adds robots anywhere."""
-        self.client = BulletClient(connection_mode=pybullet.DIRECT)
+        with _quiet_stdout():
+            self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self.client.setGravity(0, 0, 0)  # kinematic puppets and position-held arms
         self.bodies: dict[str, Body] = {}
         if scene is None:

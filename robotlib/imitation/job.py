@@ -23,7 +23,7 @@ def _progress(desc: str, total: int):
 
 
 def write_results(watched: Watched, config: ImitationConfig, out: Path,
-                  log_writer=None) -> dict:
+                  log_writer=None, has_truth: bool = True) -> dict:
     """The second half of the job (shared with replay): reproduce, measure, plot."""
     t0 = time.perf_counter()
     bar = _progress("executing", 0)
@@ -35,16 +35,17 @@ def write_results(watched: Watched, config: ImitationConfig, out: Path,
 
     rep = reproduce(watched, config, on_step=on_step)
     bar.close()
-    m = metrics(watched, rep, config)
+    m = metrics(watched, rep, config, has_truth=has_truth)
     m["timing"]["reproduce_s"] = time.perf_counter() - t0
     arm = load_robot(config.robot).arm("right")
     if log_writer is not None:
         _log_execution(log_writer, watched, rep, arm.joint_names)
     demo = watched.demo
-    title = (f"{config.figure or config.motion_path.name}: {config.perception} perception, "
+    name = config.figure or (config.motion_path.name if config.motion_path else "replay")
+    title = (f"{name}: {config.perception} perception, "
              f"{config.inverse} inverse, {config.robot} on {config.backend}")
-    plot_drawing(out / "drawing.png", board_uv(demo.wrist_body_m[demo.drawing]),
-                 rep.drawn_uv, m, title)
+    demo_uv = board_uv(demo.wrist_body_m[demo.drawing]) if has_truth else None
+    plot_drawing(out / "drawing.png", demo_uv, rep.drawn_uv, m, title)
     # each control step is placed at the demonstration frame of the target it pursued
     ex = rep.execution
     step_target = np.searchsorted(np.cumsum(_steps_per_target(ex)), np.arange(len(ex.times_s)),
@@ -97,11 +98,27 @@ def summary_table(m: dict) -> str:
         f"reproduction        {f(r['upper']['mean'])}  {f(r['lower']['mean'])}  "
         f"{f(r['overall']['mean'])}",
         f"drawing: demonstrator '{d['demo_class']}', robot '{d['robot_class']}', "
-        f"shape error {d['shape_error']:.3f}, closure {d['closure']:.3f}",
+        f"shape error {f(d['shape_error'])}, closure {d['closure']:.3f}",
         f"inverse vs closed form: RMS {f(m['inverse']['joint_error_deg']['rms'])} deg; "
         f"frames {m['frames']['with_figure']}/{m['frames']['demonstration']} perceived",
     ]
     return "\n".join(rows)
+
+
+def finish(watched: Watched, config: ImitationConfig, out: Path, writer=None,
+           has_truth: bool = True, source: str | None = None, t_start: float | None = None
+           ) -> dict:
+    """Reproduce, measure, plot; write metrics.json and print the summary."""
+    m = write_results(watched, config, out, writer, has_truth=has_truth)
+    if t_start is not None:
+        m["timing"]["total_s"] = time.perf_counter() - t_start
+    if source is not None:
+        m["replayed_from"] = source
+    (out / "metrics.json").write_text(json.dumps(m, indent=2))
+    print(summary_table(m))
+    print(f"wrote {out}/metrics.json, drawing.png, joints.png"
+          + (", perception.mcap" if writer is not None else ""))
+    return m
 
 
 def run_imitation(config: ImitationConfig, out: Path, write_log: bool = True) -> dict:
@@ -119,33 +136,32 @@ def run_imitation(config: ImitationConfig, out: Path, write_log: bool = True) ->
 
         writer = open_log(out / "perception.mcap", config)
     try:
-        bar = None
-
-        def progress(done: int, total: int) -> None:
-            nonlocal bar
-            if bar is None:
-                bar = _progress("watching", total)
-            bar.update(1)
-
-        on_frame = None
-        if writer is not None:
-            from robotlib.imitation.recording import frame_logger
-
-            on_frame = frame_logger(writer, config)
-        t0 = time.perf_counter()
-        watched = watch(config, on_frame=on_frame, progress=progress)
-        if bar is not None:
-            bar.close()
-        watched.timing["watch_s"] = time.perf_counter() - t0
-        m = write_results(watched, config, out, writer)
+        watched = watch_with_progress(config, writer)
+        m = finish(watched, config, out, writer, t_start=t_start)
     finally:
         if writer is not None:
             writer.close()
-    m["timing"]["total_s"] = time.perf_counter() - t_start
-    if writer is not None:
-        m["log"] = str(out / "perception.mcap")
-    (out / "metrics.json").write_text(json.dumps(m, indent=2))
-    print(summary_table(m))
-    print(f"wrote {out}/metrics.json, drawing.png, joints.png"
-          + (", perception.mcap" if writer is not None else ""))
     return m
+
+
+def watch_with_progress(config: ImitationConfig, writer=None) -> Watched:
+    """`watch` with a progress bar, logging every frame to ``writer`` if given."""
+    bar = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = _progress("watching", total)
+        bar.update(1)
+
+    on_frame = None
+    if writer is not None:
+        from robotlib.imitation.recording import frame_logger
+
+        on_frame = frame_logger(writer, config)
+    t0 = time.perf_counter()
+    watched = watch(config, on_frame=on_frame, progress=progress)
+    if bar is not None:
+        bar.close()
+    watched.timing["watch_s"] = time.perf_counter() - t0
+    return watched

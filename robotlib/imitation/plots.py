@@ -19,6 +19,11 @@ def plot_drawing(path: Path, demo_uv: np.ndarray, robot_uv: np.ndarray, metrics:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
     for ax, uv, who, cls, colour in ((axes[0], demo_uv, "demonstrator", d["demo_class"], "C0"),
                                      (axes[1], robot_uv, "robot (Nao)", d["robot_class"], "C3")):
+        if uv is None:
+            ax.text(0.5, 0.5, "no ground truth in this log", ha="center", va="center",
+                    transform=ax.transAxes)
+            ax.set_title(who)
+            continue
         uv = np.asarray(uv) * 100.0
         ax.plot(uv[:, 0], uv[:, 1], "-", color=colour, lw=2)
         ax.plot(uv[0, 0], uv[0, 1], "o", color="k", ms=6, label="start")
@@ -29,8 +34,8 @@ def plot_drawing(path: Path, demo_uv: np.ndarray, robot_uv: np.ndarray, metrics:
         ax.set_title(f"{who}: classified '{cls}'")
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8)
-    fig.suptitle(f"{title}\nshape error {d['shape_error']:.3f} (0 = same shape), "
-                 f"closure {d['closure']:.3f}")
+    shape = "n/a" if d["shape_error"] is None else f"{d['shape_error']:.3f}"
+    fig.suptitle(f"{title}\nshape error {shape} (0 = same shape), closure {d['closure']:.3f}")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)

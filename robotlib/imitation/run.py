@@ -83,6 +83,7 @@ class Watched:
     perceived: list[PerceivedFrame]
     render_s: float = 0.0
     timing: dict = field(default_factory=dict)
+    log_recovery: str | None = None  # for a replayed log that was cut short: where it stopped
 
     @property
     def sticks(self) -> NDArray[np.float64]:
@@ -125,6 +126,7 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
         return Watched(demo, perceived)
     from robotlib.backends.pybullet_backend import World
     from robotlib.backends.scene import Scene
+    from robotlib.log import CameraModel
     from robotlib.sim.cameras import NoiseModel, camera_model, to_frame
     from robotlib.sim.models import load_colour_table
 
@@ -146,7 +148,9 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
             view = world.render()
             frame = to_frame(view.rgb, rng, noise)
             render_s += time.perf_counter() - t0
-            camera = camera_model(spec, view.camera_pose)
+            # perceive with the camera as the log records it, so that a replay of the log
+            # sees exactly the same camera
+            camera = CameraModel.from_camera(camera_model(spec, view.camera_pose)).to_camera()
             if vision is None:
                 vision = VisionPerception(table, config.perception, camera,
                                           demo.motion.registration_frames)
@@ -269,19 +273,29 @@ def _stick_errors(estimate: NDArray, truth: NDArray) -> dict:
             "overall": _err_stats(err.reshape(-1)), "frames": int(len(err))}
 
 
-def metrics(watched: Watched, rep: Reproduction, config: ImitationConfig) -> dict:
-    """metrics.json of DESIGN.md §8 (plus counts and diagnostics)."""
+def metrics(watched: Watched, rep: Reproduction, config: ImitationConfig,
+            has_truth: bool = True) -> dict:
+    """metrics.json of DESIGN.md §8 (plus counts and diagnostics). Without ground truth (a
+    replayed log that has none) the comparisons with the demonstrator are null."""
     demo = watched.demo
     arm = load_robot(config.robot).arm("right")
     sticks = watched.sticks
     seen = _rows_with_figure(sticks) & demo.drawing
-    perception = (_stick_errors(sticks[seen], demo.true_stick[seen])
-                  if config.perception != "oracle" else _stick_errors(
-                      demo.true_stick[seen], demo.true_stick[seen]))
-    executed = arm.stick(rep.execution.reached)
-    reproduction = _stick_errors(executed, demo.true_stick[rep.target_frames])
-    demo_uv = board_uv(demo.wrist_body_m[demo.drawing])
+    none = {"upper": _err_stats([]), "lower": _err_stats([]), "overall": _err_stats([]),
+            "frames": 0}
+    perception = reproduction = none
+    if has_truth:
+        perception = _stick_errors(sticks[seen], demo.true_stick[seen])
+        executed = arm.stick(rep.execution.reached)
+        reproduction = _stick_errors(executed, demo.true_stick[rep.target_frames])
     robot_uv = rep.drawn_uv
+    drawing = {"shape_error": None, "demo_class": None, "robot_class": classify_path(robot_uv),
+               "closure": closure(robot_uv), "demo_closure": None,
+               "inked_fraction": rep.timing["inked_fraction"]}
+    if has_truth:
+        demo_uv = board_uv(demo.wrist_body_m[demo.drawing])
+        drawing.update(shape_error=shape_error(demo_uv, robot_uv),
+                       demo_class=classify_path(demo_uv), demo_closure=closure(demo_uv))
     statuses: dict[str, int] = {}
     for p in watched.perceived:
         statuses[p.status] = statuses.get(p.status, 0) + 1
@@ -291,7 +305,9 @@ def metrics(watched: Watched, rep: Reproduction, config: ImitationConfig) -> dic
         "config": {"figure": config.figure, "motion": str(config.motion_path)
                    if config.motion_path else None, "perception": config.perception,
                    "robot": config.robot, "backend": config.backend,
-                   "inverse": config.inverse, "seed": config.seed},
+                   "inverse": config.inverse, "seed": config.seed,
+                   "noise_sigma": config.noise_sigma},
+        **({"log_recovery": watched.log_recovery} if watched.log_recovery else {}),
         "frames": {"total": demo.n_frames, "registration": demo.motion.registration_frames,
                    "demonstration": int(demo.drawing.sum()),
                    "with_figure": int(seen.sum()), "status": statuses},
@@ -300,14 +316,7 @@ def metrics(watched: Watched, rep: Reproduction, config: ImitationConfig) -> dic
                          "targets": int(len(rep.targets)),
                          "targets_reached": int(rep.execution.reached_in_time.sum()),
                          "targets_clamped": len(rep.execution.clamped_targets)},
-        "drawing": {
-            "shape_error": shape_error(demo_uv, robot_uv),
-            "demo_class": classify_path(demo_uv),
-            "robot_class": classify_path(robot_uv),
-            "closure": closure(robot_uv),
-            "demo_closure": closure(demo_uv),
-            "inked_fraction": rep.timing["inked_fraction"],
-        },
+        "drawing": drawing,
         "inverse": {"joint_error_deg": {
             "rms": float(np.sqrt(np.nanmean(joint_err**2))) if joint_err.size else None,
             "max": float(np.nanmax(joint_err)) if joint_err.size else None,

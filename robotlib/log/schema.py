@@ -419,6 +419,13 @@ class CameraModel:
                              tuple(float(x) for x in quat))  # type: ignore[arg-type]
         return model
 
+    def to_camera(self) -> Camera:
+        """The `vision.camera.Camera` this record describes (the inverse of `from_camera`)."""
+        from vision.camera import Camera
+
+        return Camera(self.width_px, self.height_px, math.degrees(self.hfov_rad),
+                      math.degrees(self.vfov_rad), self.rotation(), list(self.position_m))
+
     def rotation(self) -> Any:
         """3x3 rotation matrix: columns are the optical frame's x, y, z axes in V."""
         from scipy.spatial.transform import Rotation

@@ -1,0 +1,31 @@
+"""`robotlib replay LOG --out DIR`: re-run perception on a log's raw frames (with the table
+and method you choose), then the inverse models, post-processing and execution, as
+`robotlib imitate` does; writes the same metrics.json, drawing.png and joints.png.
+Options left out take the values the log was recorded with."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("replay", help="imitate from a recorded perception log",
+                       description=__doc__)
+    p.add_argument("log", type=Path, help="a perception log (.mcap)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--perception", choices=("thesis", "perspective", "oracle"))
+    p.add_argument("--colour-table", type=Path)
+    p.add_argument("--inverse", choices=("nets", "closed-form"))
+    p.add_argument("--inverse-models", type=Path)
+    p.add_argument("--backend", choices=("pybullet", "kinematic"))
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from robotlib.imitation.replay import replay
+
+    replay(args.log, args.out, {"perception": args.perception,
+                                "colour_table": args.colour_table, "inverse": args.inverse,
+                                "inverse_models": args.inverse_models,
+                                "backend": args.backend})
+    return 0
