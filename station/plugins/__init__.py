@@ -1,0 +1,183 @@
+"""The plugin host: what a plugin is, how plugins are found, and how messages reach them.
+
+A plugin is a class derived from `Plugin`. It declares ``name``, a one-line ``title`` and the
+``topics`` it consumes; the host hands it each message of those topics (`consume`) and asks it
+for a `View` (`render`): an RGB image (H, W, 3) uint8 and a short text summary. Plugins keep
+whatever history they need; they never see other topics.
+
+Plugins are found through the entry-point group ``station.plugins`` (name = the plugin's name,
+value = ``module:Class``), as in `simonw/llm`. The built-ins are registered the same way in the
+project's pyproject.toml; `BUILTIN_ENTRY_POINTS` holds the same entry points so that a source
+tree whose installed metadata predates them still finds its own built-ins. An installed entry
+point of the same name wins over that fallback, and a plugin that fails to load is reported, not
+fatal to the others.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+from abc import ABC, abstractmethod
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from station.protocol import Message
+from vision.errors import BadInput
+
+GROUP = "station.plugins"
+
+#: The built-in plugins, exactly as pyproject.toml registers them.
+BUILTIN_ENTRY_POINTS: tuple[md.EntryPoint, ...] = tuple(
+    md.EntryPoint(name, value, GROUP) for name, value in (
+        ("raw", "station.plugins.raw:RawImage"),
+        ("vision", "station.plugins.vision_tester:VisionTester"),
+        ("stick", "station.plugins.stick:StickFigures"),
+        ("imitation", "station.plugins.imitation:Imitation"),
+        ("drawing", "station.plugins.drawing:Drawing"),
+    ))
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    """A rendered view: an RGB image (H, W, 3) uint8 and a short text summary."""
+
+    image: NDArray[np.uint8]
+    text: str = ""
+
+    def __post_init__(self) -> None:
+        img = self.image
+        if not isinstance(img, np.ndarray) or img.dtype != np.uint8 or img.ndim != 3 \
+                or img.shape[2] != 3 or 0 in img.shape:
+            raise TypeError(f"a View's image is (H, W, 3) uint8, got "
+                            f"{getattr(img, 'dtype', type(img))} {getattr(img, 'shape', '')}")
+
+
+class Plugin(ABC):
+    """Base class of station plugins (see the module docstring).
+
+    ``options`` are strings from the command line (``--option key=value``) or the web page;
+    a plugin reads the ones it knows and raises BadInput for a bad value.
+    """
+
+    name: ClassVar[str]
+    title: ClassVar[str] = ""
+    topics: ClassVar[tuple[str, ...]]
+
+    def __init__(self, options: Mapping[str, str] | None = None) -> None:
+        self.options: dict[str, str] = dict(options or {})
+        self.consumed = 0
+
+    @abstractmethod
+    def consume(self, message: Message) -> None:
+        """Take one message of one of ``topics`` (in log-time order)."""
+
+    @abstractmethod
+    def render(self) -> View:
+        """The view of everything consumed so far (also before any message came)."""
+
+
+@dataclass(frozen=True)
+class PluginInfo:
+    """A plugin found through the entry points: its name, where it lives, title and topics,
+    or why it could not be loaded."""
+
+    name: str
+    value: str
+    title: str = ""
+    topics: tuple[str, ...] = ()
+    error: str | None = None
+    builtin: bool = False
+
+
+def _entry_points() -> list[md.EntryPoint]:
+    found = {ep.name: ep for ep in md.entry_points(group=GROUP)}
+    for ep in BUILTIN_ENTRY_POINTS:
+        found.setdefault(ep.name, ep)
+    return [found[k] for k in sorted(found)]
+
+
+def _load(ep: md.EntryPoint) -> type[Plugin]:
+    obj = ep.load()
+    if not (isinstance(obj, type) and issubclass(obj, Plugin)):
+        raise TypeError(f"{ep.value} is not a station.plugins.Plugin subclass")
+    if not isinstance(getattr(obj, "topics", None), tuple):
+        raise TypeError(f"{ep.value} does not declare its topics (a tuple)")
+    return obj
+
+
+def discover() -> list[PluginInfo]:
+    """Every plugin of the entry-point group, loaded to read its title and topics."""
+    builtin = {ep.value for ep in BUILTIN_ENTRY_POINTS}
+    out = []
+    for ep in _entry_points():
+        try:
+            cls = _load(ep)
+        except Exception as exc:  # noqa: BLE001 - a broken third-party plugin is reported
+            out.append(PluginInfo(ep.name, ep.value, error=f"{type(exc).__name__}: {exc}",
+                                  builtin=ep.value in builtin))
+            continue
+        out.append(PluginInfo(ep.name, ep.value, cls.title, tuple(cls.topics),
+                              builtin=ep.value in builtin))
+    return out
+
+
+def plugin_class(name: str) -> type[Plugin]:
+    """The plugin class registered as ``name``; BadInput if there is none or it is broken."""
+    eps = {ep.name: ep for ep in _entry_points()}
+    if name not in eps:
+        raise BadInput(f"unknown plugin {name!r}; the plugins are: {', '.join(sorted(eps))}")
+    try:
+        return _load(eps[name])
+    except Exception as exc:  # noqa: BLE001
+        raise BadInput(f"plugin {name!r} ({eps[name].value}) cannot be loaded: "
+                       f"{type(exc).__name__}: {exc}") from None
+
+
+def parse_options(items: Iterable[str]) -> dict[str, str]:
+    """``["key=value", ...]`` -> dict; BadInput for an item without '='."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise BadInput(f"a plugin option is key=value, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+@dataclass
+class PluginHost:
+    """Routes messages to the plugins that consume their topics and renders their views."""
+
+    plugins: dict[str, Plugin] = field(default_factory=dict)
+    messages: int = 0
+
+    @classmethod
+    def create(cls, names: Sequence[str], options: Mapping[str, str] | None = None
+               ) -> PluginHost:
+        if not names:
+            raise BadInput("no plugin was chosen")
+        return cls({n: plugin_class(n)(options) for n in dict.fromkeys(names)})
+
+    @property
+    def topics(self) -> tuple[str, ...]:
+        return tuple(sorted({t for p in self.plugins.values() for t in p.topics}))
+
+    def dispatch(self, message: Message) -> None:
+        self.messages += 1
+        for p in self.plugins.values():
+            if message.topic in p.topics:
+                p.consume(message)
+                p.consumed += 1
+
+    def render(self, name: str) -> View:
+        if name not in self.plugins:
+            raise BadInput(f"plugin {name!r} is not running here; running: "
+                           f"{', '.join(self.plugins)}")
+        return self.plugins[name].render()
+
+
+__all__ = ["BUILTIN_ENTRY_POINTS", "GROUP", "Plugin", "PluginHost", "PluginInfo", "View",
+           "discover", "parse_options", "plugin_class"]

@@ -1,0 +1,94 @@
+"""The drawing plugin: the figure the robot drew beside the one the demonstrator drew.
+
+DESIGN.md §8. The demonstrator's path is its true wrist (``/truth/markers``, simulation only);
+the robot's is its hand (option ``point``, default ``hand``) from the forward model on the
+measured joints (``/robot/joint_state``; option ``robot``, default ``nao``, and ``arm``). Both
+are projected on their boards with `robotlib.imitation.drawing.board_uv` (u right, v up, as the
+drawer sees it) and drawn with equal axes, each at its own scale. The text gives each path's
+class (hline, vline, circle, other) and the shape error between them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from robotlib.imitation.drawing import board_uv, classify_path, shape_error
+from station import draw
+from station.plugins import Plugin, View
+from station.protocol import Message
+from vision.errors import BadInput
+
+MAX_POINTS = 20000
+
+
+class Drawing(Plugin):
+    name = "drawing"
+    title = "drawing: the robot's figure beside the demonstrated one"
+    topics = ("/truth/markers", "/robot/joint_state")
+
+    def __init__(self, options: Mapping[str, str] | None = None) -> None:
+        super().__init__(options)
+        self._robot_name = self.options.get("robot", "nao")
+        self._arm_name = self.options.get("arm", "right")
+        self._point = self.options.get("point", "hand")
+        self._arm = None
+        self.demo: list[list[float]] = []
+        self.robot: list[list[float]] = []
+
+    def consume(self, message: Message) -> None:
+        d = message.data
+        if message.topic == "/truth/markers":
+            self.demo.append(list(d["wrist_m"]))
+            del self.demo[:-MAX_POINTS]
+            return
+        if self._arm is None:
+            from robotlib.robots import load_robot
+
+            self._arm = load_robot(self._robot_name).arm(self._arm_name)
+            if self._point not in self._arm.spec.points:
+                raise BadInput(f"option point: the arm's points are "
+                               f"{', '.join(self._arm.spec.points)}, got {self._point!r}")
+        names = list(d["names"])
+        try:
+            q = [d["positions_rad"][names.index(j)] for j in self._arm.joint_names]
+        except ValueError:
+            return
+        p = self._arm.points(np.asarray(q))[self._point]
+        self.robot.append([float(x) for x in p])
+        del self.robot[:-MAX_POINTS]
+
+    def render(self) -> View:
+        w, h = 360, 340
+        panels, lines, uvs = [], [], {}
+        for label, pts, colour in (("demonstrated (true wrist)", self.demo, (0, 150, 0)),
+                                   ("drawn by the robot (hand)", self.robot, (30, 60, 220))):
+            img = draw.canvas(h, w)
+            uv = board_uv(np.asarray(pts, float).reshape(-1, 3)) if pts else np.zeros((0, 2))
+            uvs[label] = uv
+            series = [draw.Series(uv[:, 0] * 100, uv[:, 1] * 100, colour, thickness=2)]
+            if len(uv):
+                series.append(draw.Series(uv[:1, 0] * 100, uv[:1, 1] * 100, (220, 0, 0),
+                                          "start", marker=True))
+            draw.plot(img, (0, 0, w, h), series, title=label, xlabel="u (cm, right)",
+                      ylabel="v (cm, up)", equal_aspect=True)
+            panels.append(img)
+            kind = "-"
+            if len(uv) >= 3:
+                try:
+                    kind = classify_path(uv)
+                except BadInput:
+                    kind = "degenerate"
+            lines.append(f"{label}: {len(uv)} points, class {kind}")
+        a, b = uvs.values()
+        if len(a) >= 3 and len(b) >= 3:
+            try:
+                lines.append(f"shape error {shape_error(a, b):.3f} (0 = same shape)")
+            except BadInput as exc:
+                lines.append(f"shape error: {exc}")
+        img = draw.hstack(panels)
+        foot = draw.canvas(18 * len(lines) + 6, img.shape[1])
+        for i, line in enumerate(lines):
+            draw.text(foot, line, (8, 16 + 18 * i), 0.45)
+        return View(draw.vstack([img, foot], 0), "\n".join(lines))

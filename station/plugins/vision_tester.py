@@ -1,0 +1,113 @@
+"""The vision tester: the class image with the blobs' ellipses and the marker labels.
+
+Thesis §4.2 (Cerberus's vision tester). With a colour table (option ``table=PATH``) the frame
+is classified here and shown in the classes' display colours; without one the frame is shown
+dimmed. The ellipses come from the log's ``/vision/blobs`` (what the robot found); if the log
+has none and a table is given, blobs are found here with `vision.blobs.find_blobs`. Markers
+(``/vision/markers``) are labelled S, E, W; an occluded marker is listed as such.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import cv2
+import numpy as np
+
+from robotlib.log import FRAME_TOPIC
+from station import draw
+from station.plugins import Plugin, View
+from station.plugins.raw import frame_rgb
+from station.protocol import Message
+from vision.blobs import find_blobs
+from vision.colour_table import DEFAULT_CLASSES, ColourTable
+from vision.frame import YUV422Frame
+
+SCALE = 2
+_JOINTS = (("shoulder", "S"), ("elbow", "E"), ("wrist", "W"))
+
+
+class VisionTester(Plugin):
+    """Class image, blob ellipses and marker labels of the latest frame."""
+
+    name = "vision"
+    title = "vision tester: class image, blob ellipses, markers"
+    topics = (FRAME_TOPIC, "/vision/blobs", "/vision/markers")
+
+    def __init__(self, options: Mapping[str, str] | None = None) -> None:
+        super().__init__(options)
+        path = self.options.get("table")
+        self.table = ColourTable.load(path) if path else None
+        classes = self.table.classes if self.table else DEFAULT_CLASSES
+        self._colours = {c.name: c.display_rgb for c in classes}
+        self._names = [c.name for c in classes]
+        self._frame: Message | None = None
+        self._blobs: list[dict] = []
+        self._markers: dict | None = None
+
+    def consume(self, message: Message) -> None:
+        if message.topic == FRAME_TOPIC:
+            self._frame = message
+            self._blobs, self._markers = [], None
+        elif message.topic == "/vision/blobs":
+            self._blobs = list(message.data["blobs"])
+        else:
+            self._markers = message.data
+
+    def _base(self) -> tuple[np.ndarray, list[dict], str]:
+        assert self._frame is not None
+        d = self._frame.data
+        if self.table is None:
+            rgb = (frame_rgb(self._frame).astype(np.float32) * 0.55 + 60).astype(np.uint8)
+            return rgb, self._blobs, "no colour table (option table=PATH): frame dimmed"
+        frame = YUV422Frame.from_bytes(d["data"], d["width_px"], d["height_px"])
+        classes = self.table.classify(frame)
+        blobs = self._blobs
+        if not blobs:
+            blobs = [{"colour": self._names[b.colour], "centre_px": list(b.centre_px),
+                      "area_px": b.area_px, "orientation_rad": b.orientation_rad,
+                      "major_px": b.major_axis_px, "minor_px": b.minor_axis_px}
+                     for b in find_blobs(classes, min_area=8)]
+        counts = np.bincount(classes.ravel(), minlength=len(self._names))
+        share = ", ".join(f"{n} {100 * c / classes.size:.0f}%"
+                          for n, c in zip(self._names, counts, strict=True) if c and n != "none")
+        return self.table.colourise(classes), blobs, f"classes: {share or 'none'}"
+
+    def _colour_name(self, colour: str) -> str:
+        """A blob's colour: a class name, or a class index written as digits."""
+        if colour.isdigit() and int(colour) < len(self._names):
+            return self._names[int(colour)]
+        return colour
+
+    def render(self) -> View:
+        if self._frame is None:
+            return View(draw.placeholder(640, 480, "no camera frame yet"), "no frame")
+        base, blobs, summary = self._base()
+        img = np.ascontiguousarray(draw.fit(base, SCALE * base.shape[1]))
+        lines = [summary, f"{len(blobs)} blobs"]
+        for b in blobs:
+            u, v = (SCALE * c for c in b["centre_px"])
+            a = max(1, round(SCALE * b["major_px"] / 2))
+            bb = max(1, round(SCALE * b["minor_px"] / 2))
+            ang = -math.degrees(b["orientation_rad"])  # counter-clockwise on screen
+            colour = self._colours.get(self._colour_name(b["colour"]), (255, 0, 255))
+            cv2.ellipse(img, (round(u), round(v)), (a, bb), ang, 0, 360, (0, 0, 0), 3,
+                        cv2.LINE_AA)
+            cv2.ellipse(img, (round(u), round(v)), (a, bb), ang, 0, 360, colour, 1, cv2.LINE_AA)
+        if self._markers is not None:
+            seen = []
+            for joint, letter in _JOINTS:
+                m = self._markers.get(joint)
+                if m is None:
+                    seen.append(f"{joint} occluded")
+                    continue
+                u, v = round(SCALE * m["u_px"]), round(SCALE * m["v_px"])
+                cv2.drawMarker(img, (u, v), (255, 255, 255), cv2.MARKER_CROSS, 14, 2)
+                draw.text(img, letter, (u + 7, v - 7), 0.6, (0, 0, 0), 3)
+                draw.text(img, letter, (u + 7, v - 7), 0.6, (255, 255, 255), 1)
+                seen.append(f"{joint} ({m['u_px']:.0f}, {m['v_px']:.0f})")
+            lines.append("markers: " + ", ".join(seen))
+        d = self._frame.data
+        cap = f"frame {d['seq']}: " + "; ".join(lines[1:])
+        return View(draw.with_caption(img, cap[:110]), "\n".join(lines))

@@ -1,0 +1,126 @@
+"""Offline rendering of a plugin's views from a log: PNG files, or one MP4 video.
+
+A view is taken after a camera frame's step (the frame and every message logged before the next
+frame, so the frame's blobs, markers and stick figure are in it): at a time (``at_s``, seconds
+from the log start), after every ``every``-th frame, or once at the end of the log. Videos use
+OpenCV's ``mp4v`` writer (in opencv-python-headless); a view whose size changes is padded or
+cut to the first view's size.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from robotlib.log import FRAME_TOPIC
+from station.plugins import PluginHost, View
+from station.sources import LogSource, frame_steps
+from vision.errors import BadInput
+
+
+@dataclass(frozen=True)
+class Rendered:
+    """What a render wrote: the files, how many views, messages read, and the last view."""
+
+    paths: tuple[Path, ...]
+    n_views: int
+    n_messages: int
+    last: View | None
+
+
+def write_png(path: Path, image: NDArray[np.uint8]) -> None:
+    if not cv2.imwrite(str(path), cv2.cvtColor(image, cv2.COLOR_RGB2BGR)):
+        raise BadInput(f"cannot write {path}")
+
+
+def _fit_to(image: NDArray[np.uint8], shape: tuple[int, ...]) -> NDArray[np.uint8]:
+    h, w = shape[:2]
+    out = np.full((h, w, 3), 255, np.uint8)
+    hh, ww = min(h, image.shape[0]), min(w, image.shape[1])
+    out[:hh, :ww] = image[:hh, :ww]
+    return out
+
+
+class _VideoOut:
+    def __init__(self, path: Path, fps: float) -> None:
+        self.path, self.fps = path, fps
+        self.writer: cv2.VideoWriter | None = None
+        self.shape: tuple[int, ...] = ()
+
+    def add(self, image: NDArray[np.uint8]) -> None:
+        if self.writer is None:
+            h, w = image.shape[0] + image.shape[0] % 2, image.shape[1] + image.shape[1] % 2
+            self.shape = (h, w, 3)
+            self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"),
+                                          self.fps, (w, h))
+            if not self.writer.isOpened():
+                raise BadInput(f"cannot write video {self.path} (OpenCV mp4v writer)")
+        self.writer.write(cv2.cvtColor(_fit_to(image, self.shape), cv2.COLOR_RGB2BGR))
+
+    def close(self) -> None:
+        if self.writer is not None:
+            self.writer.release()
+
+
+def render_log(log_path: str | Path, plugin: str, out_dir: str | Path,
+               options: Mapping[str, str] | None = None, at_s: float | None = None,
+               every: int | None = None, video: bool = False, fps: float = 15.0) -> Rendered:
+    """Render ``plugin``'s views of a log into ``out_dir`` (see the module docstring)."""
+    if at_s is not None and every is not None:
+        raise BadInput("give either --at or --every, not both")
+    if every is not None and every < 1:
+        raise BadInput(f"--every must be >= 1, got {every}")
+    if at_s is not None and at_s < 0:
+        raise BadInput(f"--at must be >= 0 seconds, got {at_s}")
+    host = PluginHost.create([plugin], options)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise BadInput(f"--out {out} exists and is not a directory")
+    paths: list[Path] = []
+    n_views = n_messages = 0
+    last: View | None = None
+    with LogSource(log_path, sorted({*host.topics, FRAME_TOPIC})) as source:
+        out.mkdir(parents=True, exist_ok=True)
+        t0 = source.info.start_ns or 0
+        vid = _VideoOut(out / f"{plugin}.mp4", fps) if video else None
+        try:
+            frames_seen = 0
+            for step in frame_steps(source):
+                if at_s is not None and (step[0].log_time_ns - t0) / 1e9 > at_s + 1e-9 \
+                        and n_messages:
+                    break
+                for m in step:
+                    n_messages += 1
+                    host.dispatch(m)
+                frames_seen += any(m.topic == FRAME_TOPIC for m in step)
+                if every is not None and frames_seen % every == 0 or (
+                        every is None and at_s is None and vid is not None):
+                    last = host.render(plugin)
+                    n_views += 1
+                    if vid is not None:
+                        vid.add(last.image)
+                    else:
+                        p = out / f"{plugin}_{frames_seen:06d}.png"
+                        write_png(p, last.image)
+                        paths.append(p)
+            if n_messages == 0:
+                raise BadInput(f"{log_path}: the log has no messages for plugin {plugin!r} "
+                               f"(topics {', '.join(host.topics)})")
+            if every is None and vid is None:
+                last = host.render(plugin)
+                n_views += 1
+                name = f"{plugin}_at_{at_s:g}s.png" if at_s is not None else f"{plugin}.png"
+                p = out / name
+                write_png(p, last.image)
+                paths.append(p)
+        finally:
+            if vid is not None:
+                vid.close()
+        if vid is not None:
+            paths.append(vid.path)
+    return Rendered(tuple(paths), n_views, n_messages, last)
