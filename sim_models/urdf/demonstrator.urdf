@@ -29,15 +29,15 @@
     <inertial><mass value="0.05"/><inertia ixx="1e-05" iyy="1e-05" izz="1e-05" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual name="RUpperArm_0">
       <origin xyz="0 -0.15 0" rpy="1.57079632679 0 0"/>
-      <geometry><cylinder radius="0.016" length="0.3"/></geometry>
+      <geometry><cylinder radius="0.006" length="0.21"/></geometry>
       <material name="RUpperArm_0_mat"><color rgba="0.25 0.3 0.45 1"/></material>
     </visual>
   </link>
   <link name="RForeArm">
     <inertial><mass value="0.05"/><inertia ixx="1e-05" iyy="1e-05" izz="1e-05" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual name="RForeArm_0">
-      <origin xyz="0 -0.135 0" rpy="1.57079632679 0 0"/>
-      <geometry><cylinder radius="0.014" length="0.27"/></geometry>
+      <origin xyz="0 -0.1375 0" rpy="1.57079632679 0 0"/>
+      <geometry><cylinder radius="0.005" length="0.185"/></geometry>
       <material name="RForeArm_0_mat"><color rgba="0.25 0.3 0.45 1"/></material>
     </visual>
   </link>

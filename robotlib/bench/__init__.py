@@ -1,0 +1,1 @@
+"""Benchmarks (`make bench`, `robotlib bench`): speed and accuracy, measured, never asserted."""

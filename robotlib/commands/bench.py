@@ -1,0 +1,68 @@
+"""`robotlib bench [vision|logs|inverse|all] [--json FILE]`: speed and accuracy, measured on
+this machine (what `make bench` runs). Nothing here asserts a time: it reports."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="measure speed and accuracy", description=__doc__)
+    p.add_argument("what", nargs="?", choices=("vision", "logs", "inverse", "all"),
+                   default="all")
+    p.add_argument("--json", type=Path, help="write the results to this JSON file")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from robotlib.sim.models import load_colour_table
+
+    table = load_colour_table()
+    results = {}
+    if args.what in ("vision", "all"):
+        from robotlib.bench.vision import run_vision_bench
+
+        v = run_vision_bench(table, seed=args.seed)
+        results = v if args.what == "vision" else {"vision": v}
+        print(f"vision: {v['frames']} frames; median ms/frame pipeline "
+              f"{v['ms_per_frame']['pipeline']:.3f}, baseline {v['ms_per_frame']['baseline']:.3f}"
+              f" (ratio {v['ratio']:.2f}); blob centre error median "
+              f"{v['blob_centre_error_px']['median']:.3f} px, p95 "
+              f"{v['blob_centre_error_px']['p95']:.3f} px")
+        for name, s in v["colour"].items():
+            print(f"  {name}: precision {s['precision']:.4f} recall {s['recall']:.4f}")
+        for method, s in v["stick_error_deg"].items():
+            print(f"  stick error, {method}: upper {s['upper']:.2f} deg, lower {s['lower']:.2f}"
+                  f" deg ({s['frames']} frames)")
+    if args.what in ("logs", "all"):
+        from robotlib.bench.vision import run_log_bench
+
+        lg = run_log_bench(table, seed=args.seed)
+        results["logs"] = lg
+        print(f"logs: read {lg['read_fps']:.0f} frames/s; read and perceive "
+              f"{lg['read_and_perceive_fps']:.0f} frames/s")
+    if args.what in ("inverse", "all"):
+        from robotlib.inverse.nets import InverseModels, compare_inverse_models
+        from robotlib.models import inverse_model_path
+
+        inv = {}
+        for robot in ("nao-v32", "nao-v5"):
+            models = InverseModels.load(inverse_model_path(robot, "right"))
+            inv[robot] = compare_inverse_models(models)
+        results["inverse"] = inv
+        print("inverse: " + "; ".join(f"{r}: {json.dumps(_brief(c))}" for r, c in inv.items()))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=2, default=float))
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _brief(c: dict) -> dict:
+    out = {}
+    for k, v in c.items():
+        if isinstance(v, dict) and "rms_deg" in v:
+            out[k] = round(v["rms_deg"], 3) if isinstance(v["rms_deg"], float) else v["rms_deg"]
+    return out or {"keys": list(c)[:6]}
