@@ -319,3 +319,35 @@ def test_hostile_input_is_rejected_counted_and_the_station_keeps_serving(tmp_pat
         served.wait_state(lambda s: s["stream"]["received"] == 22, "valid frames after attack")
     finally:
         served.close()
+
+
+def test_imitate_publishes_to_a_listening_station(browser, tmp_path: Path) -> None:
+    """`robotlib imitate --publish` and `station serve --listen` together: the page shows the
+    robot's camera frames arriving and the station receives every message the run sent."""
+    served = Served(["--listen", "0", "--plugin", "raw", "--plugin", "stick"], tmp_path)
+    try:
+        page = browser.new_page()
+        page.goto(served.url)
+        page.wait_for_selector("#view-raw")
+        run = subprocess.run(
+            [sys.executable, "-m", "robotlib.cli", "imitate", "--figure", "vline", "--backend",
+             "kinematic", "--publish", str(served.stream_port), "--out", str(tmp_path / "run")],
+            capture_output=True, text=True, timeout=300, cwd=tmp_path)
+        assert run.returncode == 0, run.stderr
+        m = re.search(r"stream: published (\d+), sent (\d+), dropped (\d+)", run.stdout)
+        assert m, run.stdout
+        published, sent, dropped = (int(x) for x in m.groups())
+        assert dropped == 0 and sent == published > 0
+        s = served.wait_state(lambda s: s["stream"]["received"] >= sent, "every message")
+        assert s["stream"]["received"] == sent and s["stream"]["rejected"] == 0
+        frames = s["stream"]["received_by_topic"]["/camera/frame"]
+        metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+        assert frames == metrics["frames"]["total"]
+        page.wait_for_function("document.querySelector('#view-raw img') &&"
+                               " document.querySelector('#view-raw img').naturalWidth > 0",
+                               timeout=TIMEOUT_S * 1000)
+        page.wait_for_function(f"document.querySelector('#view-raw pre').textContent"
+                               f".includes('frame {frames - 1} ')", timeout=TIMEOUT_S * 1000)
+        page.screenshot(path=str(_shots(tmp_path) / "imitate_live.png"), full_page=True)
+    finally:
+        served.close()

@@ -39,6 +39,9 @@ def register(sub) -> None:
     add_demonstration(p)
     add_common(p)
     p.add_argument("--no-log", action="store_true", help="do not write the perception log")
+    p.add_argument("--publish", type=int, metavar="PORT",
+                   help="stream every message to a station listening on 127.0.0.1:PORT "
+                        "(station serve --listen PORT)")
     p.set_defaults(func=run)
 
 
@@ -57,5 +60,8 @@ def config_from_args(args):
 def run(args) -> int:
     from robotlib.imitation.job import run_imitation
 
-    run_imitation(config_from_args(args), args.out, write_log=not args.no_log)
+    if args.publish is not None and not 0 < args.publish < 65536:
+        raise BadInput(f"--publish needs a port in 1..65535, got {args.publish}")
+    run_imitation(config_from_args(args), args.out, write_log=not args.no_log,
+                  publish_port=args.publish)
     return 0

@@ -116,13 +116,40 @@ def finish(watched: Watched, config: ImitationConfig, out: Path, writer=None,
         m["replayed_from"] = source
     (out / "metrics.json").write_text(json.dumps(m, indent=2))
     print(summary_table(m))
+    logged = writer is not None and (out / "perception.mcap").is_file()
     print(f"wrote {out}/metrics.json, drawing.png, joints.png"
-          + (", perception.mcap" if writer is not None else ""))
+          + (", perception.mcap" if logged else ""))
     return m
 
 
-def run_imitation(config: ImitationConfig, out: Path, write_log: bool = True) -> dict:
-    """The whole job; writes metrics.json, drawing.png, joints.png (and perception.mcap)."""
+class Sinks:
+    """Where the run's messages go: the perception log and/or a live stream to a station."""
+
+    def __init__(self, writers: list) -> None:
+        self.writers = writers
+
+    def write(self, topic: str, message: dict, log_time_ns: int) -> None:
+        for w in self.writers:
+            if hasattr(w, "publish"):
+                w.publish(topic, message, log_time_ns)
+            else:
+                w.write(topic, message, log_time_ns)
+
+
+def _open_publisher(port: int):
+    from robotlib.stream import Publisher
+
+    pub = Publisher(port, queue_size=4096)
+    if not pub.wait_connected(5.0):
+        print(f"no station is listening on 127.0.0.1:{port} yet; streaming anyway "
+              "(messages are dropped until one connects)", file=sys.stderr)
+    return pub
+
+
+def run_imitation(config: ImitationConfig, out: Path, write_log: bool = True,
+                  publish_port: int | None = None) -> dict:
+    """The whole job; writes metrics.json, drawing.png, joints.png (and perception.mcap);
+    with ``publish_port``, streams every message to a station on 127.0.0.1 as well."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         from robotlib.errors import BadInput
@@ -130,17 +157,25 @@ def run_imitation(config: ImitationConfig, out: Path, write_log: bool = True) ->
         raise BadInput(f"--out {out} exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
-    writer = None
+    writer = publisher = None
     if write_log and config.perception != "oracle":
         from robotlib.imitation.recording import open_log
 
         writer = open_log(out / "perception.mcap", config)
     try:
-        watched = watch_with_progress(config, writer)
-        m = finish(watched, config, out, writer, t_start=t_start)
+        if publish_port is not None:
+            publisher = _open_publisher(publish_port)
+        sinks = Sinks([w for w in (writer, publisher) if w is not None]) if (
+            writer or publisher) else None
+        watched = watch_with_progress(config, sinks)
+        m = finish(watched, config, out, sinks, t_start=t_start)
     finally:
         if writer is not None:
             writer.close()
+        if publisher is not None:
+            publisher.close(flush_timeout_s=10.0)
+            st = publisher.stats
+            print(f"stream: published {st.published}, sent {st.sent}, dropped {st.dropped}")
     return m
 
 
@@ -155,7 +190,7 @@ def watch_with_progress(config: ImitationConfig, writer=None) -> Watched:
         bar.update(1)
 
     on_frame = None
-    if writer is not None:
+    if writer is not None and config.perception != "oracle":
         from robotlib.imitation.recording import frame_logger
 
         on_frame = frame_logger(writer, config)
