@@ -20,6 +20,13 @@ def register(sub) -> None:
     ct.add_argument("--seed", type=int, default=0)
     ct.add_argument("--out", type=Path, help="table file (default: the project's default)")
     ct.add_argument("--report", type=Path, help="folder for the sigma and resolution plots")
+    ct.add_argument("--images", type=Path, nargs="+", help="train on these images instead of "
+                    "rendered frames (with --masks, e.g. made by `station label`)")
+    ct.add_argument("--masks", type=Path, nargs="+", help="one label mask PNG per image")
+    ct.add_argument("--classes", type=Path, help="colour classes JSON (default: the thesis's "
+                    "six plus none)")
+    ct.add_argument("--yuv-png", action="store_true", help="the images hold YUV in their "
+                    "R, G, B channels (as Aibo frames do)")
     ct.set_defaults(func=run_colour_table)
     inv = what.add_parser("inverse", help="train the inverse models")
     inv.add_argument("--robot", choices=("nao", "nao-v5"), default="nao")
@@ -36,6 +43,8 @@ def run_colour_table(args) -> int:
     from robotlib.models import DEFAULT_COLOUR_TABLE
     from robotlib.sim.colour_training import train_default_colour_table
 
+    if getattr(args, "images", None) or getattr(args, "masks", None):
+        return _train_from_labels(args)
     out = args.out or DEFAULT_COLOUR_TABLE
     train_default_colour_table(out, n_frames=args.frames, seed=args.seed, report=args.report)
     return 0
@@ -66,4 +75,27 @@ def run_all(args) -> int:
     for robot in ("nao", "nao-v5"):
         run_inverse(argparse.Namespace(robot=robot, seed=args.seed, out=None,
                                        report=report / f"inverse-{robot}"))
+    return 0
+
+
+def _train_from_labels(args) -> int:
+    from robotlib.errors import BadInput
+    from vision.colour_table import ColourTable
+    from vision.labels import class_counts, load_training_set
+
+    if not (args.images and args.masks):
+        raise BadInput("--images and --masks go together, one mask per image")
+    if args.out is None:
+        raise BadInput("give --out for a table trained on your own images (the default table "
+                       "belongs to the simulated scene)")
+    frames, masks, classes = load_training_set(args.images, args.masks, args.classes,
+                                               yuv_png=args.yuv_png)
+    counts = class_counts(masks, classes)
+    table = ColourTable.train(frames, masks, classes=classes, seed=args.seed, provenance={
+        "source": "labelled images", "images": [str(p) for p in args.images],
+        "masks": [str(p) for p in args.masks], "labelled_pixels": counts})
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    table.save(args.out)
+    print(f"wrote {args.out}: sigma {table.sigma:g}; labelled pixels "
+          + ", ".join(f"{k} {v}" for k, v in counts.items()))
     return 0
