@@ -113,6 +113,20 @@ def demonstration(config: ImitationConfig) -> Demonstration:
                          wrist_body_m=pts["wrist"] - pts["shoulder"], drawing=drawing)
 
 
+# A recording is not drawn on our board: the board goes beyond the arm's reach (0.57 m), where
+# it cannot hide the hand; a scripted figure is drawn on it.
+RECORDING_BOARD_XYZ_M = (0.65, -0.44, 0.0)
+
+
+def scene_for(config: ImitationConfig):
+    """The default scene for this run's robot, with the board where the demonstration needs it."""
+    from robotlib.backends.scene import Scene
+
+    if config.motion_path is not None:
+        return Scene(robot=config.robot, demo_board_xyz_m=RECORDING_BOARD_XYZ_M)
+    return Scene(robot=config.robot)
+
+
 def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None = None,
           progress: Callable[[int, int], None] | None = None) -> Watched:
     """Run the demonstration in the world and perceive it (or use the oracle)."""
@@ -125,7 +139,6 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
                              "perceived": perceived[i]})
         return Watched(demo, perceived)
     from robotlib.backends.pybullet_backend import World
-    from robotlib.backends.scene import Scene
     from robotlib.log import CameraModel
     from robotlib.sim.cameras import NoiseModel, camera_model, to_frame
     from robotlib.sim.models import load_colour_table
@@ -137,7 +150,7 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
     noise = NoiseModel(config.noise_sigma, config.noise_sigma)
     perceived: list[PerceivedFrame] = []
     render_s = 0.0
-    with World(Scene(robot=config.robot)) as world:
+    with World(scene_for(config)) as world:
         arm = world.bodies["demonstrator"].robot.arm("right")
         spec = world.bodies["robot"].robot.description.cameras["top"]
         vision = None
