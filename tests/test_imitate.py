@@ -68,3 +68,20 @@ def test_out_must_be_a_folder(tmp_path):
     assert main(["imitate", "--figure", "hline", "--perception", "oracle", "--inverse",
                  "closed-form", "--backend", "kinematic", "--out", str(f)]) == 2
     assert f.read_text() == "x"  # nothing lost
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("figure", ["hline", "vline", "circle"])
+def test_default_figures_acceptance(tmp_path, figure):
+    """Issue 4's bar, on the default robot with the nets, perspective perception, PyBullet."""
+    code, out = run_cli(tmp_path, "--figure", figure)
+    assert code == 0
+    m = load_metrics(out)
+    d = m["drawing"]
+    assert d["robot_class"] == d["demo_class"] == figure
+    assert d["shape_error"] <= 0.15
+    if figure == "circle":
+        assert d["closure"] <= 0.1
+    r = m["reproduction"]["stick_error_deg"]
+    assert r["upper"]["mean"] <= 6.0 and r["lower"]["mean"] <= 6.0
+    assert m["inverse"]["joint_error_deg"]["rms"] <= 1.0

@@ -61,8 +61,12 @@ def run(args) -> int:
 
 
 def _brief(c: dict) -> dict:
+    """RMS joint error (deg, all joints) of the nets, MLPRegressor and the closed form, and the
+    two training times, on the held-out configurations."""
     out = {}
-    for k, v in c.items():
-        if isinstance(v, dict) and "rms_deg" in v:
-            out[k] = round(v["rms_deg"], 3) if isinstance(v["rms_deg"], float) else v["rms_deg"]
-    return out or {"keys": list(c)[:6]}
+    for k in ("nets", "mlpregressor", "closed_form"):
+        if k in c:
+            out[f"{k}_rms_deg"] = round(c[k]["rms_joint_error_deg"]["all"], 4)
+    out["lm_train_s"] = c.get("lm", {}).get("train_time_s")
+    out["mlpregressor_train_s"] = c.get("mlpregressor", {}).get("train_time_s")
+    return out
