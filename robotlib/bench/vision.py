@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from robotlib.imitation.run import ImitationConfig, demonstration
+from robotlib.sim.colour_training import marker_precision_recall
 from vision.colour_table import ColourTable
 from vision.estimate import StickFigureEstimator
 from vision.frame import YUV422Frame
@@ -125,16 +126,7 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 3,
     # accuracy: colour classes, blob centres, stick figures (both methods)
     classes = [table.classify(f) for f in bench.frames]
     markers = [find_markers(find_blobs(c, colours=colours), index) for c in classes]
-    colour = {}
-    for name in ("green", "red", "yellow"):
-        c = table.class_index(name)
-        tp = sum(int(((p == c) & (lab == c)).sum()) for p, lab in zip(classes, bench.labels,
-                                                                      strict=True))
-        fp = sum(int(((p == c) & (lab != c)).sum()) for p, lab in zip(classes, bench.labels,
-                                                                      strict=True))
-        fn = sum(int(((p != c) & (lab == c)).sum()) for p, lab in zip(classes, bench.labels,
-                                                                      strict=True))
-        colour[name] = {"precision": tp / max(tp + fp, 1), "recall": tp / max(tp + fn, 1)}
+    colour = marker_precision_recall(table.class_names, classes, bench.labels)
     err = []
     for m, truth in zip(markers, bench.truth_centres, strict=True):
         for j, joint in enumerate(JOINTS):

@@ -62,18 +62,25 @@ def gather_with_hard_negatives(frames: list[LabelledFrame], n_classes: int, cap:
     return x[sel], y[sel]
 
 
-def precision_recall(table: ColourTable, frames: list[LabelledFrame]) -> dict:
-    """Per-pixel precision and recall of each marker colour against the labels."""
-    names = table.class_names
+def marker_precision_recall(class_names: tuple[str, ...], predictions: list[np.ndarray],
+                            labels: list[np.ndarray]) -> dict:
+    """Per-pixel precision and recall of each marker colour: class images against labels."""
     out = {}
-    preds = [table.classify(f.frame) for f in frames]
     for colour in ("green", "red", "yellow"):
-        c = names.index(colour)
-        tp = sum(int(((p == c) & (f.mask == c)).sum()) for p, f in zip(preds, frames, strict=True))
-        fp = sum(int(((p == c) & (f.mask != c)).sum()) for p, f in zip(preds, frames, strict=True))
-        fn = sum(int(((p != c) & (f.mask == c)).sum()) for p, f in zip(preds, frames, strict=True))
+        c = class_names.index(colour)
+        tp = fp = fn = 0
+        for p, lab in zip(predictions, labels, strict=True):
+            tp += int(((p == c) & (lab == c)).sum())
+            fp += int(((p == c) & (lab != c)).sum())
+            fn += int(((p != c) & (lab == c)).sum())
         out[colour] = {"precision": tp / max(tp + fp, 1), "recall": tp / max(tp + fn, 1)}
     return out
+
+
+def precision_recall(table: ColourTable, frames: list[LabelledFrame]) -> dict:
+    """Per-pixel precision and recall of each marker colour against the frames' labels."""
+    return marker_precision_recall(table.class_names, [table.classify(f.frame) for f in frames],
+                                   [f.mask for f in frames])
 
 
 def train_default_colour_table(out: Path, n_frames: int = 60, seed: int = 0,
