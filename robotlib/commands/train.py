@@ -67,9 +67,7 @@ def run_inverse(args) -> int:
 def run_all(args) -> int:
     import argparse
 
-    from robotlib.models import MODELS_DIR
-
-    report = MODELS_DIR.parent.parent / "out" / "models"
+    report = Path("out") / "models"  # the plots beside the run, not in the package
     run_colour_table(argparse.Namespace(out=None, frames=60, seed=args.seed,
                                         report=report / "colour-table"))
     for robot in ("nao", "nao-v5"):
