@@ -26,7 +26,7 @@ MAX_POINTS = 20000
 class Drawing(Plugin):
     name = "drawing"
     title = "drawing: the robot's figure beside the demonstrated one"
-    topics = ("/truth/markers", "/robot/joint_state")
+    topics = ("/truth/markers", "/robot/joint_state", "/controller/state")
 
     def __init__(self, options: Mapping[str, str] | None = None) -> None:
         super().__init__(options)
@@ -35,13 +35,21 @@ class Drawing(Plugin):
         self._point = self.options.get("point", "hand")
         self._arm = None
         self.demo: list[list[float]] = []
+        self.demo_phase: list[str | None] = []  # per demo point, once its state arrives
         self.robot: list[list[float]] = []
 
     def consume(self, message: Message) -> None:
         d = message.data
         if message.topic == "/truth/markers":
             self.demo.append(list(d["wrist_m"]))
+            self.demo_phase.append(None)
             del self.demo[:-MAX_POINTS]
+            del self.demo_phase[:-MAX_POINTS]
+            return
+        if message.topic == "/controller/state":
+            # a frame's phase follows its truth messages in the log
+            if d.get("state") == "watching" and self.demo_phase and self.demo_phase[-1] is None:
+                self.demo_phase[-1] = str(d.get("detail", ""))
             return
         if self._arm is None:
             from robotlib.robots import load_robot
@@ -62,7 +70,11 @@ class Drawing(Plugin):
     def render(self) -> View:
         w, h = 360, 340
         panels, lines, uvs = [], [], {}
-        for label, pts, colour in (("demonstrated (true wrist)", self.demo, (0, 150, 0)),
+        demo = self.demo
+        if any(p for p in self.demo_phase):
+            demo = [w for w, p in zip(self.demo, self.demo_phase, strict=True)
+                    if p == "demonstration"]
+        for label, pts, colour in (("demonstrated (true wrist)", demo, (0, 150, 0)),
                                    ("drawn by the robot (hand)", self.robot, (30, 60, 220))):
             img = draw.canvas(h, w)
             uv = board_uv(np.asarray(pts, float).reshape(-1, 3)) if pts else np.zeros((0, 2))
