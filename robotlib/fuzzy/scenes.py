@@ -1,0 +1,211 @@
+"""Robot-to-robot scenes for the fuzzy imitation (thesis §4.5, Figs. 4.9-4.10), as data.
+
+The actor stands at the world origin facing +x. The imitator stands in front of it, on the
+actor's left, facing it: its camera is at ``distance_m`` from the actor's marked shoulder, at
+``azimuth_deg`` from the actor's forward axis towards its left, and its neck tilt is chosen so
+that the camera's optical axis passes through ``aim_point_m`` (a point in the actor's body frame
+near the marked shoulder). The imitator sees the actor through its own camera (ERS-210 176x144,
+ERS-7 208x160, from the robot descriptions).
+
+Why at an angle, not straight in front: seen from straight ahead, the Aibo's rotator (J1) and
+knee (J3) swing the leg towards the camera and show little in the image. From 80° (nearly the
+side) J1 and J3 move the blobs in the image plane; on ERS-210 -> ERS-210 with oracle perception
+the knee's error was 0.07 of its range at 80° against 0.10 at 60° and 0.11 at 40°. The
+imitator stands 0.12 m higher and looks down (neck tilt about -0.4 rad): level with the leg it
+saw the abduction (J2, towards the camera) only through perspective and blob area, and J2's
+error reached 0.116 of its range on some seeds; from above, abduction moves the blobs in the
+image (worst joint over 5 seeds x 3 Aibo pairs: 0.116 level, 0.096 from above).
+
+For the Nao the Aibo stands at 45° on the Nao's front left, 0.55 m from its left shoulder and
+0.15 m higher, looking slightly down: the elbow roll bends the forearm in the horizontal plane
+when the shoulder pitch is near 0, which a camera level with the arm sees edge-on. (With oracle
+perception the elbow roll's error was 0.10 of its range from there, 0.11 from level, 0.12 from
+20°.) The Nao's shoulder marker sits inside its upper-arm cylinder and is often hidden.
+
+Both Aibo front legs carry the same three marker colours. The actor's other front leg is folded
+back behind its body (rotator -1.6 rad), where the body hides its markers from the imitator, so
+that each colour's largest blob is the marked leg's.
+
+Joint correspondence (one to one, DESIGN.md §12). Aibo -> Aibo: J1 -> J1, J2 -> J2, J3 -> J3,
+low end to low end. Nao -> Aibo, with LElbowYaw fixed at 0 (thesis §4.5):
+
+- LShoulderPitch (Table 4.3: -120..120°; negative raises the arm) -> J1 (rotator; positive
+  swings the leg forward and up), reversed: the arm raised is the leg raised;
+- LShoulderRoll (0..95°, the left arm mirrored from Table 4.3's right-arm numbers; positive
+  moves the arm out to the side) -> J2 (abductor; positive moves the leg out), same direction;
+- LElbowRoll (-90..0°; negative bends the elbow) -> J3 (knee; positive bends it), reversed.
+
+"Reversed" flips the five fuzzy sets (the actor's "low" is the imitator's "high").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robotlib.backends.pybullet_backend import RenderedView, World
+from robotlib.robots import Robot, load_robot
+from vision.errors import BadInput
+
+ACTORS = {"ers210": "aibo-ers210", "ers7": "aibo-ers7", "nao": "nao"}
+IMITATORS = {"ers210": "aibo-ers210", "ers7": "aibo-ers7"}
+AIBO_ARM = "front-left"
+NAO_ARM = "left"
+AIBO_CAMERA = "head"
+#: the Aibo's other front leg, folded back behind the body (radians)
+AIBO_TUCKED = {"RFr:rotor": -1.6}
+
+
+@dataclass(frozen=True)
+class FuzzyScene:
+    """Who acts, who imitates, where they stand, and which joints correspond."""
+
+    actor: str  # robot name, e.g. "aibo-ers210", "nao"
+    actor_arm: str
+    imitator: str
+    imitator_arm: str
+    actor_joints: tuple[str, ...]  # the mapped joints, in correspondence order
+    imitator_joints: tuple[str, ...]
+    labels: tuple[str, ...]  # the imitator's names for the joints (J1, J2, J3)
+    actor_ranges_rad: tuple[tuple[float, float], ...]  # membership ranges, per mapped joint
+    imitator_ranges_rad: tuple[tuple[float, float], ...]
+    reversed_: tuple[bool, ...]  # flip the fuzzy sets of joint j
+    fixed_rad: dict[str, float] = field(default_factory=dict)  # actor joints held still
+    free_rad: dict[str, tuple[float, float]] = field(default_factory=dict)  # moving, unmapped
+    azimuth_deg: float = 80.0
+    distance_m: float = 0.45
+    imitator_height_m: float = 0.0  # the imitator's base above the actor's (both float in air)
+    aim_point_m: tuple[float, float, float] = (0.065, 0.062, -0.02)  # in the actor's frame
+    camera: str = AIBO_CAMERA
+
+    @property
+    def actor_limits_rad(self) -> NDArray[np.float64]:
+        return np.array(self.actor_ranges_rad)
+
+    @property
+    def imitator_limits_rad(self) -> NDArray[np.float64]:
+        return np.array(self.imitator_ranges_rad)
+
+    @property
+    def moving_joints(self) -> tuple[str, ...]:
+        """All of the actor's moving joints: the mapped ones, then the free ones."""
+        return (*self.actor_joints, *self.free_rad)
+
+    @property
+    def moving_limits_rad(self) -> NDArray[np.float64]:
+        return np.array([*self.actor_ranges_rad, *self.free_rad.values()])
+
+
+def _ranges(robot: Robot, arm: str, joints: tuple[str, ...], thesis: bool
+            ) -> tuple[tuple[float, float], ...]:
+    a = robot.arm(arm)
+    lim = a.thesis_limits if thesis else a.limits
+    return tuple((float(lim[a.joint_names.index(j), 0]), float(lim[a.joint_names.index(j), 1]))
+                 for j in joints)
+
+
+def make_scene(actor: str, imitator: str, nao_elbow_yaw: str = "fixed") -> FuzzyScene:
+    """The scene for an actor ("ers210", "ers7", "nao") and an imitator ("ers210", "ers7").
+
+    ``nao_elbow_yaw="free"`` lets the Nao's elbow yaw move too (over its whole range), which
+    breaks the one-to-one joint mapping (the thesis's conclusion, §4.5.2).
+    """
+    if actor not in ACTORS:
+        raise BadInput(f"unknown actor {actor!r}; choose one of {', '.join(ACTORS)}")
+    if imitator not in IMITATORS:
+        raise BadInput(f"unknown imitator {imitator!r}; choose one of {', '.join(IMITATORS)}")
+    if nao_elbow_yaw not in ("fixed", "free"):
+        raise BadInput(f"nao elbow yaw is 'fixed' or 'free', got {nao_elbow_yaw!r}")
+    if nao_elbow_yaw == "free" and actor != "nao":
+        raise BadInput("--nao-elbow-yaw free needs --actor nao")
+    imit = load_robot(IMITATORS[imitator])
+    imit_arm = imit.arm(AIBO_ARM)
+    imit_joints = imit_arm.joint_names
+    common = dict(imitator=imit.name, imitator_arm=AIBO_ARM, imitator_joints=imit_joints,
+                  labels=imit_arm.spec.labels,
+                  imitator_ranges_rad=_ranges(imit, AIBO_ARM, imit_joints, thesis=False))
+    if actor != "nao":
+        act = load_robot(ACTORS[actor])
+        joints = act.arm(AIBO_ARM).joint_names
+        return FuzzyScene(actor=act.name, actor_arm=AIBO_ARM, actor_joints=joints,
+                          actor_ranges_rad=_ranges(act, AIBO_ARM, joints, thesis=False),
+                          reversed_=(False, False, False), fixed_rad=dict(AIBO_TUCKED),
+                          imitator_height_m=0.12, **common)
+    nao = load_robot("nao")
+    joints = ("LShoulderPitch", "LShoulderRoll", "LElbowRoll")
+    free: dict[str, tuple[float, float]] = {}
+    fixed = {"LElbowYaw": 0.0}
+    if nao_elbow_yaw == "free":
+        yaw = nao.description.joint("LElbowYaw")
+        free, fixed = {"LElbowYaw": (yaw.lower, yaw.upper)}, {}
+    return FuzzyScene(actor=nao.name, actor_arm=NAO_ARM, actor_joints=joints,
+                      actor_ranges_rad=_ranges(nao, NAO_ARM, joints, thesis=True),
+                      reversed_=(True, False, True), fixed_rad=fixed, free_rad=free,
+                      azimuth_deg=45.0, distance_m=0.55, imitator_height_m=0.15,
+                      aim_point_m=(0.06, 0.13, 0.08), **common)
+
+
+class Stage:
+    """A PyBullet world holding a scene's actor and imitator, the imitator's camera aimed.
+
+    Use as a context manager (it owns a physics client).
+    """
+
+    ACTOR, IMITATOR = "actor", "imitator"
+
+    def __init__(self, scene: FuzzyScene) -> None:
+        self.scene = scene
+        self.actor = load_robot(scene.actor)
+        self.imitator = load_robot(scene.imitator)
+        self.world = World(None)
+        self.world.add_body(self.ACTOR, self.actor, (0.0, 0.0, 0.0), 0.0)
+        cam = self.imitator.description.cameras[scene.camera]
+        # the camera's forward offset from the imitator's base, at neck 0
+        cam_fwd_m = float(self.imitator.link_poses({}, [cam.link])[cam.link][0, 3])
+        az = np.radians(scene.azimuth_deg)
+        u = np.array([np.cos(az), np.sin(az), 0.0])
+        aim = np.array(scene.aim_point_m)
+        base = aim + (scene.distance_m + cam_fwd_m) * u
+        base[2] = scene.imitator_height_m
+        self.world.add_body(self.IMITATOR, self.imitator, tuple(base), float(az + np.pi))
+        self.neck_rad = self._aim(aim)
+        self.world.set_joints(self.ACTOR, scene.fixed_rad)
+
+    def _aim(self, aim: NDArray[np.float64]) -> dict[str, float]:
+        """Choose the neck tilt whose optical axis passes closest to the aim point."""
+        tilt = self.imitator.description.joint("NECK:tilt")
+        link = self.imitator.description.cameras[self.scene.camera].link
+        best = (np.inf, 0.0)
+        for t in np.linspace(tilt.lower, tilt.upper, 241):
+            self.world.set_joints(self.IMITATOR, {tilt.name: float(t)})
+            pose = self.world.link_pose(self.IMITATOR, link)
+            d = aim - pose[:3, 3]
+            err = float(np.arccos(np.clip(pose[:3, 0] @ d / np.linalg.norm(d), -1.0, 1.0)))
+            best = min(best, (err, float(t)))
+        self.world.set_joints(self.IMITATOR, {tilt.name: best[1]})
+        return {tilt.name: best[1]}
+
+    def pose_actor(self, q_rad: NDArray[np.float64]) -> None:
+        """Put the actor's moving joints (``scene.moving_joints`` order) at q, kinematically."""
+        names = self.scene.moving_joints
+        if len(q_rad) != len(names):
+            raise BadInput(f"the actor moves {len(names)} joints, got {len(q_rad)} angles")
+        self.world.set_joints(self.ACTOR, dict(zip(names, map(float, q_rad), strict=True)))
+
+    def look(self) -> RenderedView:
+        """The imitator's camera image, labelled with the actor's markers."""
+        return self.world.render(self.scene.camera, viewer=self.IMITATOR, target=self.ACTOR)
+
+    def close(self) -> None:
+        self.world.close()
+
+    def __enter__(self) -> Stage:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+__all__ = ["ACTORS", "IMITATORS", "FuzzyScene", "Stage", "make_scene"]
