@@ -52,6 +52,8 @@ def test_vision_pybullet_circle_with_closed_form(tmp_path):
     (["--motion", "no/such/file.trc"], "no such file"),
     (["--motion", "clip.xyz"], "unknown motion file type"),
     (["--figure", "circle", "--markers", "right_wrist=RWRI"], "--markers"),
+    (["--figure", "circle", "--seed", "-3"], "seed"),
+    (["--figure", "circle", "--noise", "nan"], "--noise"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, args, message):
     proc = subprocess.run([sys.executable, "-m", "robotlib.cli", "imitate", *args,

@@ -16,15 +16,39 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet
 from numpy.typing import ArrayLike, NDArray
-from pybullet_utils.bullet_client import BulletClient
 
 from robotlib.backends.base import RobotBackend
 from robotlib.backends.scene import DEFAULT_SCENE, Scene
 from robotlib.robots import Robot, load_robot
 from robotlib.robots.description import Marker
 from sim_models.generate import marker_link, urdf_path
+
+
+@contextlib.contextmanager
+def _quiet(stream) -> Iterator[None]:
+    """PyBullet's C code prints banners ("pybullet build time", "argv[0]=") straight to the
+    process's stdout and stderr; send them away while it does."""
+    try:
+        fd = stream.fileno()
+    except (AttributeError, OSError, ValueError):  # no real file (e.g. captured by a test)
+        yield
+        return
+    stream.flush()
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+with _quiet(sys.stderr):
+    import pybullet  # noqa: E402 (imported quietly, after _quiet exists)
+    from pybullet_utils.bullet_client import BulletClient  # noqa: E402
+
 
 SIM_DT_S = 1.0 / 240.0  # PyBullet's default physics step
 NEAR_M, FAR_M = 0.05, 20.0
@@ -79,25 +103,6 @@ def projection_matrix(hfov_deg: float, vfov_deg: float, width_px: int, height_px
     return proj.T.reshape(-1).tolist()
 
 
-@contextlib.contextmanager
-def _quiet_stdout() -> Iterator[None]:
-    """PyBullet's C code prints banners ("argv[0]=") on our standard output; send them away."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # no real stdout (e.g. captured)
-        yield
-        return
-    sys.stdout.flush()
-    saved = os.dup(fd)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), fd)
-            yield
-    finally:
-        os.dup2(saved, fd)
-        os.close(saved)
-
-
 class World:
     """The PyBullet scene. Use as a context manager, or call `close()`."""
 
@@ -105,7 +110,7 @@ class World:
                  ) -> None:
         """Build `scene` (the default scene of DESIGN.md §5); ``scene=None`` gives an empty
         world (floor and backdrop only) to which `add_body` adds robots anywhere."""
-        with _quiet_stdout():
+        with _quiet(sys.stdout):
             self.client = BulletClient(connection_mode=pybullet.DIRECT)
         self.client.setGravity(0, 0, 0)  # kinematic puppets and position-held arms
         self.bodies: dict[str, Body] = {}

@@ -6,13 +6,15 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from robotlib.commands.imitate import seed
+
 
 def register(sub) -> None:
     p = sub.add_parser("bench", help="measure speed and accuracy", description=__doc__)
     p.add_argument("what", nargs="?", choices=("vision", "logs", "inverse", "all"),
                    default="all")
     p.add_argument("--json", type=Path, help="write the results to this JSON file")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.set_defaults(func=run)
 
 

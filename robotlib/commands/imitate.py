@@ -9,6 +9,17 @@ from pathlib import Path
 from robotlib.errors import BadInput
 
 
+def seed(text: str) -> int:
+    """A seed: a whole number >= 0 (what numpy's generators take)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a seed is a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a seed is >= 0, got {value}")
+    return value
+
+
 def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--perception", choices=("thesis", "perspective", "oracle"),
                    default="perspective", help="stick-figure perception (default: perspective)")
@@ -20,7 +31,7 @@ def add_common(p: argparse.ArgumentParser) -> None:
                    "default)")
     p.add_argument("--inverse-models", type=Path, help="inverse model file (default: the "
                    "trained default for the robot)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--out", type=Path, required=True, help="output folder")
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from robotlib.commands.imitate import add_demonstration
+from robotlib.commands.imitate import add_demonstration, seed
 from robotlib.errors import BadInput
 
 
@@ -17,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("--perception", choices=("thesis", "perspective"), default="perspective")
     p.add_argument("--robot", choices=("nao", "nao-v5"), default="nao")
     p.add_argument("--colour-table", type=Path)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--out", type=Path, required=True, help="the log file to write (.mcap)")
     p.add_argument("--force", action="store_true", help="replace an existing log")
     p.set_defaults(func=run)

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from robotlib.commands.imitate import seed
+
 
 def register(sub) -> None:
     p = sub.add_parser("train", help="rebuild trained artefacts from a seed",
@@ -17,7 +19,7 @@ def register(sub) -> None:
     what = p.add_subparsers(dest="what", metavar="WHAT", required=True)
     ct = what.add_parser("colour-table", help="train the colour table")
     ct.add_argument("--frames", type=int, default=60, help="rendered training frames")
-    ct.add_argument("--seed", type=int, default=0)
+    ct.add_argument("--seed", type=seed, default=0)
     ct.add_argument("--out", type=Path, help="table file (default: the project's default)")
     ct.add_argument("--report", type=Path, help="folder for the sigma and resolution plots")
     ct.add_argument("--images", type=Path, nargs="+", help="train on these images instead of "
@@ -30,12 +32,12 @@ def register(sub) -> None:
     ct.set_defaults(func=run_colour_table)
     inv = what.add_parser("inverse", help="train the inverse models")
     inv.add_argument("--robot", choices=("nao", "nao-v5"), default="nao")
-    inv.add_argument("--seed", type=int, default=0)
+    inv.add_argument("--seed", type=seed, default=0)
     inv.add_argument("--out", type=Path, help="model file (default: the project's default)")
     inv.add_argument("--report", type=Path, help="folder for the learning curves")
     inv.set_defaults(func=run_inverse)
     al = what.add_parser("all", help="everything make models builds")
-    al.add_argument("--seed", type=int, default=0)
+    al.add_argument("--seed", type=seed, default=0)
     al.set_defaults(func=run_all)
 
 

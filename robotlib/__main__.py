@@ -1,0 +1,7 @@
+"""`python -m robotlib` is the `robotlib` command."""
+
+import sys
+
+from robotlib.cli import main
+
+sys.exit(main())
