@@ -178,7 +178,7 @@
     <inertial><mass value="0.05"/><inertia ixx="1e-05" iyy="1e-05" izz="1e-05" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual name="marker_left_shoulder_0">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.022"/></geometry>
+      <geometry><sphere radius="0.03"/></geometry>
       <material name="marker_left_shoulder_0_mat"><color rgba="0.1 0.75 0.15 1"/></material>
     </visual>
   </link>
@@ -191,7 +191,7 @@
     <inertial><mass value="0.05"/><inertia ixx="1e-05" iyy="1e-05" izz="1e-05" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual name="marker_left_elbow_0">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.022"/></geometry>
+      <geometry><sphere radius="0.03"/></geometry>
       <material name="marker_left_elbow_0_mat"><color rgba="0.85 0.08 0.08 1"/></material>
     </visual>
   </link>
@@ -204,7 +204,7 @@
     <inertial><mass value="0.05"/><inertia ixx="1e-05" iyy="1e-05" izz="1e-05" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual name="marker_left_wrist_0">
       <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.02"/></geometry>
+      <geometry><sphere radius="0.028"/></geometry>
       <material name="marker_left_wrist_0_mat"><color rgba="0.95 0.85 0.1 1"/></material>
     </visual>
   </link>
