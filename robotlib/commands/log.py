@@ -33,6 +33,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     crop.add_argument("--start", type=float, metavar="S", help="seconds from the log start")
     crop.add_argument("--end", type=float, metavar="S", help="seconds from the log start")
     crop.add_argument("--frames", metavar="A:B", help="camera frames A (kept) to B (not kept)")
+    crop.add_argument("--auto", action="store_true",
+                      help="find the movement automatically: from the first to the last frame "
+                           "where the perceived arm turns faster than 8 deg/s, padded by 3 "
+                           "frames")
     crop.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
     crop.set_defaults(func=_crop)
 
@@ -82,9 +86,15 @@ def _info(args: argparse.Namespace) -> int:
 
 
 def _crop(args: argparse.Namespace) -> int:
-    if args.frames is not None and (args.start is not None or args.end is not None):
-        raise BadInput("give --start/--end or --frames, not both")
+    given = [args.frames is not None, args.start is not None or args.end is not None, args.auto]
+    if sum(given) > 1:
+        raise BadInput("give one of --start/--end, --frames or --auto")
     frames = parse_frames(args.frames) if args.frames is not None else None
+    if args.auto:
+        from robotlib.log.movement import find_movement
+
+        frames = find_movement(args.log)
+        print(f"movement found in frames {frames[0]}:{frames[1]}")
     result = crop_log(args.log, args.out, start_s=args.start, end_s=args.end, frames=frames,
                       overwrite=args.force)
     print(f"wrote {result.path}: {result.n_messages} messages, {result.n_frames} frames, "
