@@ -124,7 +124,7 @@ def test_crop_of_a_recovered_log_is_whole(logs, tmp_path: Path) -> None:
     (("crop", "{run}", "{dir}/o.mcap", "--frames", "50:60"), "has 45 frames"),
     (("crop", "{run}", "{dir}/o.mcap", "--frames", "5:5"), "0 <= A < B"),
     (("crop", "{run}", "{dir}/o.mcap", "--frames", "x:y"), "integers"),
-    (("crop", "{run}", "{dir}/o.mcap", "--frames", "1:3", "--start", "0"), "not both"),
+    (("crop", "{run}", "{dir}/o.mcap", "--frames", "1:3", "--start", "0"), "give one of"),
     (("crop", "{run}", "{dir}/o.mcap"), "needs --start/--end or --frames"),
     (("crop", "{run}", "{run}", "--start", "0"), "never overwrites its input"),
     (("crop", "{run}", "{run}", "--start", "0", "--force"), "never overwrites its input"),
