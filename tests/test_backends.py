@@ -99,3 +99,25 @@ def test_render_sees_all_three_markers(world):
         rows, cols = np.nonzero(view.marker_index == i)
         # the thin limbs hide a sliver of each marker's rim: centroids move by well under 1 px
         assert abs(cols.mean() - u) < 1.0 and abs(rows.mean() - v) < 1.0
+
+
+@pytest.mark.parametrize("kind", ["kinematic", "pybullet"])
+def test_camera_frames_by_capability(kind, world):
+    from robotlib.errors import RuntimeFailure
+
+    backend = make_backend(kind, world)
+    if not backend.has_camera:
+        with pytest.raises(RuntimeFailure, match="no camera"):
+            backend.camera_frame()
+        return
+    image = backend.camera_frame()
+    assert image.frame.shape == (240, 320)
+    # the frame shows the demonstrator's three markers where the camera model projects them
+    view = world.render()
+    for i, m in enumerate(view.markers):
+        uv, _ = image.camera.project(view.marker_positions[m.role])
+        rows, cols = np.nonzero(view.marker_index == i)
+        if len(rows):
+            assert abs(cols.mean() - uv[0]) < 1.5 and abs(rows.mean() - uv[1]) < 1.5
+    with pytest.raises(ValueError, match="no camera 'bottom'"):
+        backend.camera_frame("bottom")

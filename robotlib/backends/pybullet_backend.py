@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robotlib.backends.base import RobotBackend
 from robotlib.backends.scene import DEFAULT_SCENE, Scene
+from robotlib.errors import BadInput
 from robotlib.robots import Robot, load_robot
 from robotlib.robots.description import Marker
 from sim_models.generate import marker_link, urdf_path
@@ -244,14 +245,33 @@ class World:
 
 
 class PyBulletBackend(RobotBackend):
-    """One arm of a robot in a `World`, under position control with a speed limit."""
+    """One arm of a robot in a `World`, under position control with a speed limit; its camera
+    renders the world, with sensor noise drawn from ``rng`` (none without one)."""
+
+    has_camera = True
 
     def __init__(self, world: World, arm_name: str = "right", key: str = "robot",
-                 max_speed_rad_s: float | None = None, force_n_m: float = 20.0) -> None:
+                 max_speed_rad_s: float | None = None, force_n_m: float = 20.0,
+                 rng: np.random.Generator | None = None, noise=None) -> None:
         body = world.bodies[key]
         super().__init__(body.robot.arm(arm_name), max_speed_rad_s)
         self.world, self.key, self.force = world, key, force_n_m
         self._indices = [body.joint_index[n] for n in self.joint_names]
+        self.rng, self.noise = rng, noise
+
+    def camera_frame(self, camera: str = "top"):
+        from robotlib.backends.base import CameraImage
+        from robotlib.sim.cameras import DEFAULT_NOISE, camera_model, to_frame
+
+        cameras = self.world.bodies[self.key].robot.description.cameras
+        if camera not in cameras:
+            raise BadInput(f"{self.arm.robot.name} has no camera {camera!r}; its cameras are "
+                           f"{', '.join(cameras)}")
+        others = [k for k in self.world.bodies if k != self.key]
+        view = self.world.render(camera, viewer=self.key, target=others[0] if others else
+                                 self.key)
+        frame = to_frame(view.rgb, self.rng, self.noise or DEFAULT_NOISE)
+        return CameraImage(frame, camera_model(cameras[camera], view.camera_pose))
 
     def _set_targets(self, targets: NDArray[np.float64]) -> None:
         c, uid = self.world.client, self.world.bodies[self.key].uid
