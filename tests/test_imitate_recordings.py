@@ -114,6 +114,7 @@ def test_c3d_of_a_real_clip_gives_the_trc_metrics(tmp_path):
 @pytest.mark.parametrize("clip", CLIPS, ids=[c.stem for c in CLIPS])
 def test_every_utd_clip_runs_end_to_end(tmp_path, clip):
     m = imitate(tmp_path, clip.stem, "--motion", str(clip))
+    assert m["config"]["inverse_workspace"] == "wide"
     assert m["frames"]["with_figure"] >= 0.5 * m["frames"]["demonstration"]
     assert m["perception"]["stick_error_deg"]["overall"]["mean"] < 5.0
     assert m["drawing"]["robot_class"] in ("hline", "vline", "circle", "other")

@@ -35,6 +35,9 @@ def register(sub) -> None:
     inv.add_argument("--seed", type=seed, default=0)
     inv.add_argument("--out", type=Path, help="model file (default: the project's default)")
     inv.add_argument("--report", type=Path, help="folder for the learning curves")
+    inv.add_argument("--workspace", choices=("drawing", "wide"), default="drawing",
+                     help="the thesis's drawing workspace (21 x 29 shoulder grid), or a wide one "
+                          "for recorded motion (the arm hanging to raised overhead)")
     inv.set_defaults(func=run_inverse)
     al = what.add_parser("all", help="everything make models builds")
     al.add_argument("--seed", type=seed, default=0)
@@ -53,14 +56,18 @@ def run_colour_table(args) -> int:
 
 
 def run_inverse(args) -> int:
-    from robotlib.inverse.nets import train_inverse_models
+    from robotlib.inverse.nets import WIDE_HYPERPARAMETERS, train_inverse_models, wide_workspace
     from robotlib.models import inverse_model_path
     from robotlib.robots import load_robot
 
     robot = load_robot(args.robot)
-    out = args.out or inverse_model_path(robot.name, "right")
+    workspace = getattr(args, "workspace", "drawing")
+    out = args.out or inverse_model_path(robot.name, "right", workspace)
+    extra = {}
+    if workspace == "wide":
+        extra = {"workspace": wide_workspace(robot.arm("right")), **WIDE_HYPERPARAMETERS}
     models = train_inverse_models(robot=args.robot, arm="right", seed=args.seed,
-                                  progress=True, plot_dir=args.report)
+                                  progress=True, plot_dir=args.report, **extra)
     models.save(out)
     print(f"wrote {out}")
     return 0
@@ -73,8 +80,10 @@ def run_all(args) -> int:
     run_colour_table(argparse.Namespace(out=None, frames=60, seed=args.seed,
                                         report=report / "colour-table"))
     for robot in ("nao", "nao-v5"):
-        run_inverse(argparse.Namespace(robot=robot, seed=args.seed, out=None,
-                                       report=report / f"inverse-{robot}"))
+        for workspace in ("drawing", "wide"):
+            run_inverse(argparse.Namespace(robot=robot, seed=args.seed, out=None,
+                                           workspace=workspace,
+                                           report=report / f"inverse-{robot}-{workspace}"))
     return 0
 
 

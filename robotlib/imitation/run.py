@@ -201,7 +201,9 @@ def make_inverse(config: ImitationConfig, arm: Arm) -> Callable[[NDArray], NDArr
     if config.inverse == "nets":
         from robotlib.sim.models import load_inverse_models
 
-        nets = load_inverse_models(config.inverse_models, arm)
+        # recordings leave the drawing workspace the thesis's nets were trained on
+        workspace = "wide" if config.motion_path is not None else "drawing"
+        nets = load_inverse_models(config.inverse_models, arm, workspace)
         return nets.predict
     raise BadInput(f"unknown inverse model {config.inverse!r}; use nets or closed-form")
 
@@ -319,7 +321,10 @@ def metrics(watched: Watched, rep: Reproduction, config: ImitationConfig,
                    if config.motion_path else None, "perception": config.perception,
                    "robot": config.robot, "backend": config.backend,
                    "inverse": config.inverse, "seed": config.seed,
-                   "noise_sigma": config.noise_sigma},
+                   "noise_sigma": config.noise_sigma,
+                   "inverse_workspace": None if config.inverse != "nets" else (
+                       "given file" if config.inverse_models is not None else
+                       "wide" if config.motion_path is not None else "drawing")},
         **({"log_recovery": watched.log_recovery} if watched.log_recovery else {}),
         "frames": {"total": demo.n_frames, "registration": demo.motion.registration_frames,
                    "demonstration": int(demo.drawing.sum()),

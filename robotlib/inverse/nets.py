@@ -109,6 +109,23 @@ class Workspace:
         return np.radians(rng.uniform(lo, hi, size=(n, 4)))
 
 
+def wide_workspace(arm: Arm) -> Workspace:
+    """A workspace for recorded human motion, which leaves the drawing workspace: the arm
+    hanging (pitch to 117°), raised in front to overhead (pitch -90°), the elbow yaw from -30°.
+
+    The shoulder grid keeps the thesis's 3° step, so it is 70 × 29 here, not 21 × 29.
+    """
+    ws = default_workspace(arm)
+    return Workspace(pitch_deg=(-90.0, 117.0), roll_deg=ws.roll_deg, yaw_deg=(-30.0,
+                     ws.yaw_deg[1]), elbow_roll_deg=ws.elbow_roll_deg, step_deg=ws.step_deg)
+
+
+WORKSPACES = ("drawing", "wide")
+# the wide workspace has 3.4 times the shoulder grid and twice the elbow data: a wider elbow
+# yaw net too (measured on held-out configurations of the wide workspace)
+WIDE_HYPERPARAMETERS = {"n_elbow_samples": 8000, "hidden": (40, 60, 40)}
+
+
 def default_workspace(arm: Arm) -> Workspace:
     """The right arm's drawing workspace: 21 × 29 shoulder values at 3°, inside its limits.
 

@@ -10,6 +10,8 @@ MODELS_DIR = Path(__file__).resolve().parent
 DEFAULT_COLOUR_TABLE = MODELS_DIR / "colour-table-default.npz"
 
 
-def inverse_model_path(robot: str, arm: str = "right") -> Path:
-    """The default inverse models of a robot's arm, by canonical robot name."""
-    return MODELS_DIR / f"inverse-{robot}-{arm}.npz"
+def inverse_model_path(robot: str, arm: str = "right", workspace: str = "drawing") -> Path:
+    """The default inverse models of a robot's arm, by canonical robot name; ``workspace`` is
+    "drawing" (the thesis's, for the scripted figures) or "wide" (for recorded motion)."""
+    suffix = "" if workspace == "drawing" else f"-{workspace}"
+    return MODELS_DIR / f"inverse-{robot}-{arm}{suffix}.npz"

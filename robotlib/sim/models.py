@@ -18,12 +18,15 @@ def load_colour_table(path: Path | None = None) -> ColourTable:
     return ColourTable.load(path)
 
 
-def load_inverse_models(path: Path | None, arm: Arm):
+def load_inverse_models(path: Path | None, arm: Arm, workspace: str = "drawing"):
+    """The given model file, or the default one of the arm for the workspace."""
     from robotlib.inverse.nets import InverseModels
 
-    path = inverse_model_path(arm.robot.name, arm.name) if path is None else Path(path)
+    if path is None:
+        path = inverse_model_path(arm.robot.name, arm.name, workspace)
+    path = Path(path)
     if not path.is_file():
         raise BadInput(f"inverse models {path} not found: build the default ones with "
-                       "`make models` (robotlib train inverse)")
+                       f"`make models` (robotlib train inverse --workspace {workspace})")
     models = InverseModels.load(path)
     return models
