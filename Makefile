@@ -29,6 +29,7 @@ bench: setup
 
 lint: setup
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
 
 models: setup
 	$(VENV)/bin/robotlib train all --seed $(SEED)

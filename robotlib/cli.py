@@ -9,13 +9,14 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from typing import NoReturn
 
 from robotlib import commands
 from robotlib.errors import BadInput, RuntimeFailure
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's own errors are bad input too: one line
+    def error(self, message: str) -> NoReturn:  # argparse's own errors are bad input too: one line
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.inverse.closed_form import ClosedFormInverse
-from robotlib.log import CameraFrame, LogWriter
+from robotlib.log import CameraFrame, CameraModel, LogWriter
 from robotlib.log.synthetic import FPS, nao_top_camera
 from robotlib.robots import load_robot
 from vision.colour_table import DEFAULT_CLASSES
@@ -70,7 +70,7 @@ def elbow_for(wrist: NDArray[np.float64]) -> NDArray[np.float64]:
     return SHOULDER_M + a * u + h * n
 
 
-def _project(camera, points: NDArray[np.float64]) -> NDArray[np.float64]:  # type: ignore
+def _project(camera: CameraModel, points: NDArray[np.float64]) -> NDArray[np.float64]:
     """(N, 3) points in V -> (N, 3) (u_px, v_px, depth_m)."""
     rot = camera.rotation()
     p = (points - np.asarray(camera.position_m)) @ rot  # into the optical frame

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import cv2
 import numpy as np
@@ -144,7 +145,9 @@ def fit(img: NDArray[np.uint8], width_px: int) -> NDArray[np.uint8]:
     if w == width_px:
         return img
     interp = cv2.INTER_NEAREST if width_px % w == 0 else cv2.INTER_AREA
-    return cv2.resize(img, (width_px, round(h * width_px / w)), interpolation=interp)
+    # cv2's stubs return a generic Mat; resizing a uint8 image gives a uint8 image
+    return cast(NDArray[np.uint8],
+                cv2.resize(img, (width_px, round(h * width_px / w)), interpolation=interp))
 
 
 def with_caption(img: NDArray[np.uint8], caption: str, height_px: int = 22) -> NDArray[np.uint8]:

@@ -56,7 +56,7 @@ class _VideoOut:
         if self.writer is None:
             h, w = image.shape[0] + image.shape[0] % 2, image.shape[1] + image.shape[1] % 2
             self.shape = (h, w, 3)
-            self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"),
+            self.writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter.fourcc(*"mp4v"),
                                           self.fps, (w, h))
             if not self.writer.isOpened():
                 raise BadInput(f"cannot write video {self.path} (OpenCV mp4v writer)")

@@ -1,4 +1,4 @@
-"""Style that never drifts: ruff over the whole project, inside the test suite."""
+"""Style that never drifts: ruff and mypy over the whole project, inside the test suite."""
 
 import shutil
 import subprocess
@@ -21,4 +21,11 @@ def _tool(name: str) -> str:
 def test_ruff_is_clean():
     proc = subprocess.run([_tool("ruff"), "check", "--output-format", "concise", "."],
                           cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_mypy_is_clean():
+    """The typed public API, checked (configuration in pyproject.toml [tool.mypy])."""
+    proc = subprocess.run([_tool("mypy")], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr

@@ -31,6 +31,7 @@ import zipfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import cv2
 import numpy as np
@@ -97,7 +98,7 @@ def load_mask(path: str | Path) -> NDArray[np.uint8]:
         raise BadInput(f"cannot read label mask {path}: not a readable image")
     if img.ndim != 2 or img.dtype != np.uint8:
         raise BadInput(f"label mask {path} must be 8-bit 1-channel, got {img.dtype} {img.shape}")
-    return img
+    return cast("NDArray[np.uint8]", img)  # the dtype was checked just above
 
 
 def save_mask(path: str | Path, mask: NDArray[np.uint8]) -> None:
@@ -459,8 +460,11 @@ class ColourTable:
             raise BadInput(f"{path}: colour table format version {meta.get('format_version')!r} "
                            f"is not supported (this code reads version {FORMAT_VERSION})")
         try:
-            classes = tuple(ColourClass(str(c["name"]), tuple(int(v) for v in c["display_rgb"]))
-                            for c in meta["classes"])
+            # the RGB length is checked by check_classes when the ColourTable is built below
+            classes = tuple(
+                ColourClass(str(c["name"]),
+                            cast("tuple[int, int, int]", tuple(int(v) for v in c["display_rgb"])))
+                for c in meta["classes"])
             curve_m = meta.get("sigma_curve")
             curve = None if curve_m is None else SigmaCurve(
                 tuple(float(s) for s in curve_m["sigmas"]),

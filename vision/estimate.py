@@ -48,7 +48,7 @@ Status strings returned with each frame:
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -105,6 +105,16 @@ def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
     if not math.isfinite(n) or n == 0:
         raise BadInput("two markers coincide: a segment has no direction")
     return v / n
+
+
+def _float2(values: Iterable[float]) -> tuple[float, float]:
+    a, b = (float(x) for x in values)  # exactly two, or ValueError
+    return a, b
+
+
+def _float3(values: Iterable[float]) -> tuple[float, float, float]:
+    a, b, c = (float(x) for x in values)  # exactly three, or ValueError
+    return a, b, c
 
 
 class StickFigureEstimator:
@@ -170,14 +180,14 @@ class StickFigureEstimator:
         if np.any(lmax <= 0):
             raise BadInput("registration: two markers coincide in the image")
         length = (float("nan"), float("nan"))
-        ranges = (float("nan"),) * 3
+        ranges = (float("nan"), float("nan"), float("nan"))
         offset = 1.0
         if self.camera is not None:
             pts = np.array([self._plane_points(p, offset) for p in pix])  # (n, 3, 3)
             seg = np.diff(pts, axis=1)
-            length = tuple(float(x) for x in np.linalg.norm(seg, axis=2).mean(axis=0))
+            length = _float2(np.linalg.norm(seg, axis=2).mean(axis=0))
             rng = np.linalg.norm(pts - self.camera.position_m, axis=2).mean(axis=0)
-            ranges = tuple(float(x) for x in rng)
+            ranges = _float3(rng)
             dirs = seg.mean(axis=0)
         else:
             d2 = np.diff(pix, axis=1).mean(axis=0)  # (2, 2) du, dv
@@ -185,9 +195,9 @@ class StickFigureEstimator:
         dirs = np.array([_unit(d) for d in dirs])
         self.registration_ = Registration(
             len(frames), (float(lmax[0]), float(lmax[1])), length, offset, ranges,
-            tuple(float(a) for a in areas.mean(axis=0)),
-            (tuple(float(x) for x in dirs[0]), tuple(float(x) for x in dirs[1])),
-            tuple(float(x) for x in np.maximum(np.log(areas).std(axis=0), self.min_log_area_sd)),
+            _float3(areas.mean(axis=0)),
+            (_float3(dirs[0]), _float3(dirs[1])),
+            _float3(np.maximum(np.log(areas).std(axis=0), self.min_log_area_sd)),
         )
         self._history = [dirs]
         self._branch_p = [None, None]
@@ -201,6 +211,7 @@ class StickFigureEstimator:
 
     def _plane_points(self, pix: NDArray[np.float64], offset: float) -> NDArray[np.float64]:
         cam = self.camera
+        assert cam is not None  # only called when there is a camera
         rays = cam.ray(pix)
         if np.any(rays[:, 0] <= 1e-9):
             raise BadInput("registration: a marker ray does not point forward (+x of V)")
@@ -265,6 +276,7 @@ class StickFigureEstimator:
     def _perspective(self, pix: NDArray[np.float64], areas: NDArray[np.float64],
                      reg: Registration) -> tuple[NDArray[np.float64], bool]:
         cam = self.camera
+        assert cam is not None  # __init__ requires a Camera for the perspective method
         c = cam.position_m
         rays = cam.ray(pix)
         if rays[0, 0] <= 1e-9:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 from collections.abc import Sequence
 from pathlib import Path
+from typing import cast
 
 import cv2
 import numpy as np
@@ -75,7 +76,8 @@ def read_image(path: str | Path, yuv_png: bool = False, size: tuple[int, int] | 
     img = cv2.imread(str(p), cv2.IMREAD_COLOR)
     if img is None:
         raise BadInput(f"cannot read image {p}: not a PNG/JPEG/BMP image")
-    rgb = np.ascontiguousarray(img[:, :, ::-1])
+    # IMREAD_COLOR always decodes to 8-bit BGR; cv2's stubs only say "some numeric array"
+    rgb = cast("NDArray[np.uint8]", np.ascontiguousarray(img[:, :, ::-1]))
     if rgb.shape[1] % 2:
         rgb = rgb[:, :-1]
     if yuv_png:

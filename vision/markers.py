@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -122,8 +123,9 @@ def find_markers(
         else:
             found[joint] = Marker(cand[0].centre_px, float(cand[0].area_px))
             status.append(OK)
-    return Markers(found["shoulder"], found["elbow"], found["wrist"], tuple(status),
-                   touching_joints(found))
+    # one status per joint in JOINTS, so exactly three
+    return Markers(found["shoulder"], found["elbow"], found["wrist"],
+                   cast("tuple[str, str, str]", tuple(status)), touching_joints(found))
 
 
 def touching_joints(markers: Mapping[str, Marker | None]) -> tuple[str, ...]:
@@ -189,7 +191,8 @@ def bridge_gaps(frames: Sequence[Markers], max_gap: int = MAX_GAP_FRAMES) -> lis
                 )
                 st = list(out[k].joint_status)
                 st[j] = INTERPOLATED
-                fk = replace(out[k], **{joint: m}, joint_status=tuple(st))
+                changes: dict[str, Any] = {joint: m, "joint_status": tuple(st)}
+                fk = replace(out[k], **changes)
                 out[k] = replace(fk, touching=touching_joints({j: getattr(fk, j) for j in JOINTS}))
     return out
 

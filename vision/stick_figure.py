@@ -38,13 +38,13 @@ def direction_to_rq(d: ArrayLike) -> NDArray[np.float64]:
     >>> np.degrees(direction_to_rq([0.0, 0.0, 1.0])).round(6).tolist()
     [90.0, 0.0]
     """
-    d = np.asarray(d, dtype=float)
-    n = np.linalg.norm(d, axis=-1, keepdims=True)
-    if np.any(n == 0) or not np.all(np.isfinite(d)):
+    dv = np.asarray(d, dtype=float)
+    n = np.linalg.norm(dv, axis=-1, keepdims=True)
+    if np.any(n == 0) or not np.all(np.isfinite(dv)):
         raise ValueError("a stick-figure segment needs a finite, non-zero direction")
-    d = d / n
-    r = np.arctan2(d[..., 2], -d[..., 1])
-    q = np.arcsin(np.clip(d[..., 0], -1.0, 1.0))
+    dv = dv / n
+    r = np.arctan2(dv[..., 2], -dv[..., 1])
+    q = np.arcsin(np.clip(dv[..., 0], -1.0, 1.0))
     return np.stack([r, q], axis=-1)
 
 

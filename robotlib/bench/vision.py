@@ -16,12 +16,14 @@ from __future__ import annotations
 import sys
 import time
 from dataclasses import dataclass
+from typing import cast
 
 import cv2
 import numpy as np
 
 from robotlib.imitation.run import ImitationConfig, demonstration
 from robotlib.sim.colour_training import marker_precision_recall
+from vision.camera import Camera
 from vision.colour_table import ColourTable
 from vision.estimate import StickFigureEstimator
 from vision.frame import YUV422Frame
@@ -37,7 +39,7 @@ class BenchFrames:
     true_stick: np.ndarray  # (N, 4)
     drawing: np.ndarray  # (N,) frames of a figure (not registration / transition)
     registration: list[tuple[int, int]]  # (start, n) of each figure's registration frames
-    camera: object
+    camera: Camera | None  # the last frame's camera; None without frames
 
 
 def render_bench_frames(table: ColourTable, seed: int = 0, quiet: bool = False) -> BenchFrames:
@@ -48,8 +50,13 @@ def render_bench_frames(table: ColourTable, seed: int = 0, quiet: bool = False) 
     from robotlib.sim.cameras import DEFAULT_NOISE, camera_model, to_frame
 
     rng = np.random.default_rng(seed)
-    frames, labels, centres, sticks, drawing, regs = [], [], [], [], [], []
-    camera = None
+    frames: list[YUV422Frame] = []
+    labels: list[np.ndarray] = []
+    centres: list[list[np.ndarray]] = []
+    sticks: list[np.ndarray] = []
+    drawing: list[bool] = []
+    regs: list[tuple[int, int]] = []
+    camera: Camera | None = None
     with World() as world:
         arm = world.bodies["demonstrator"].robot.arm("right")
         spec = world.bodies["robot"].robot.description.cameras["top"]
@@ -87,7 +94,7 @@ def _yuv_thresholds(table: ColourTable, bench: BenchFrames) -> dict[str, tuple]:
 def baseline_markers(frame: YUV422Frame, thresholds: dict) -> Markers:
     """The baseline's marker finding: inRange + connected components, largest per colour."""
     yuv = cv2.cvtColor(cv2.cvtColor(frame.data, cv2.COLOR_YUV2BGR_YUYV), cv2.COLOR_BGR2YCrCb)
-    found = {}
+    found: dict[str, Marker | None] = {}
     for joint, (lo, hi) in thresholds.items():
         # OpenCV's YCrCb holds (Y, V, U): reorder the thresholds to match
         mask = cv2.inRange(yuv, lo[[0, 2, 1]], hi[[0, 2, 1]])
@@ -98,7 +105,9 @@ def baseline_markers(frame: YUV422Frame, thresholds: dict) -> Markers:
         k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         found[joint] = Marker((float(centroids[k, 0]), float(centroids[k, 1])),
                               float(stats[k, cv2.CC_STAT_AREA]))
-    status = tuple("ok" if found[j] is not None else "missing" for j in JOINTS)
+    # one status per joint in JOINTS, so exactly three
+    status = cast("tuple[str, str, str]",
+                  tuple("ok" if found[j] is not None else "missing" for j in JOINTS))
     return Markers(found["shoulder"], found["elbow"], found["wrist"], status)
 
 
@@ -127,13 +136,13 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 3,
     classes = [table.classify(f) for f in bench.frames]
     markers = [find_markers(find_blobs(c, colours=colours), index) for c in classes]
     colour = marker_precision_recall(table.class_names, classes, bench.labels)
-    err = []
+    err_list: list[float] = []
     for m, truth in zip(markers, bench.truth_centres, strict=True):
         for j, joint in enumerate(JOINTS):
             mk = getattr(m, joint)
             if mk is not None:
-                err.append(float(np.hypot(*(np.array(mk.centre_px) - truth[j]))))
-    err = np.array(err)
+                err_list.append(float(np.hypot(*(np.array(mk.centre_px) - truth[j]))))
+    err = np.array(err_list)
     stick = {}
     for method in ("thesis", "perspective"):
         ests, owner = _estimators(bench, markers, method)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 from robotlib.commands.imitate import seed
 
@@ -22,7 +23,7 @@ def run(args) -> int:
     from robotlib.sim.models import load_colour_table
 
     table = load_colour_table()
-    results = {}
+    results: dict[str, Any] = {}
     if args.what in ("vision", "all"):
         from robotlib.bench.vision import run_vision_bench
 

@@ -116,7 +116,8 @@ class MembershipNetworks:
                                    max_iter=self.chunk_iterations, tol=0.0,
                                    random_state=int(seeds[j * n_sets + s]))
                 y = m[:, j, s]
-                best = (np.inf, [], [])
+                best: tuple[float, list[NDArray[np.float64]], list[NDArray[np.float64]]] = (
+                    np.inf, [], [])
                 for e in range(n_chunks):
                     with warnings.catch_warnings():  # a chunk stops by design before converging
                         warnings.simplefilter("ignore", ConvergenceWarning)

@@ -113,7 +113,8 @@ def fuzzify_joints(q_rad: ArrayLike, limits_rad: ArrayLike, n_sets: int = N_SETS
     lim = _check_limits(limits_rad)
     if q.ndim != 2 or q.shape[1] != len(lim):
         raise BadInput(f"expected joint angles of shape (N, {len(lim)}), got {q.shape}")
-    return np.stack([fuzzify(q[:, j], *lim[j], n_sets) for j in range(len(lim))], axis=1)
+    return np.stack([fuzzify(q[:, j], lim[j, 0], lim[j, 1], n_sets) for j in range(len(lim))],
+                    axis=1)
 
 
 def defuzzify_joints(memberships: ArrayLike, limits_rad: ArrayLike) -> NDArray[np.float64]:

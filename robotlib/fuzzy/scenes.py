@@ -41,6 +41,7 @@ low end to low end. Nao -> Aibo, with LElbowYaw fixed at 0 (thesis §4.5):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -123,9 +124,10 @@ def make_scene(actor: str, imitator: str, nao_elbow_yaw: str = "fixed") -> Fuzzy
     imit = load_robot(IMITATORS[imitator])
     imit_arm = imit.arm(AIBO_ARM)
     imit_joints = imit_arm.joint_names
-    common = dict(imitator=imit.name, imitator_arm=AIBO_ARM, imitator_joints=imit_joints,
-                  labels=imit_arm.spec.labels,
-                  imitator_ranges_rad=_ranges(imit, AIBO_ARM, imit_joints, thesis=False))
+    common: dict[str, Any] = dict(
+        imitator=imit.name, imitator_arm=AIBO_ARM, imitator_joints=imit_joints,
+        labels=imit_arm.spec.labels,
+        imitator_ranges_rad=_ranges(imit, AIBO_ARM, imit_joints, thesis=False))
     if actor != "nao":
         act = load_robot(ACTORS[actor])
         joints = act.arm(AIBO_ARM).joint_names

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 
-def plot_drawing(path: Path, demo_uv: np.ndarray, robot_uv: np.ndarray, metrics: dict,
+def plot_drawing(path: Path, demo_uv: np.ndarray | None, robot_uv: np.ndarray, metrics: dict,
                  title: str) -> None:
     """The demonstrator's figure beside the robot's (thesis Figs. 4.23-4.28)."""
     import matplotlib

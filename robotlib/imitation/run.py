@@ -17,9 +17,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from robotlib.imitation.drawing import board_uv, classify_path, closure, shape_error
 from robotlib.imitation.perception import (
@@ -32,6 +33,10 @@ from robotlib.motion import ArmMotion, FigureSpec, load_motion, make_figure, wit
 from robotlib.robots import Arm, load_robot
 from vision.errors import BadInput
 from vision.stick_figure import direction_to_rq, stick_error_deg
+
+if TYPE_CHECKING:
+    from robotlib.backends import RobotBackend
+    from robotlib.imitation.controller import Execution
 
 CONTACT_M = 0.02  # the pen inks while its tip is this close to the board plane
 
@@ -148,7 +153,7 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
     if not (np.isfinite(config.noise_sigma) and config.noise_sigma >= 0):
         raise BadInput(f"--noise must be a number >= 0, got {config.noise_sigma}")
     noise = NoiseModel(config.noise_sigma, config.noise_sigma)
-    perceived: list[PerceivedFrame] = []
+    perceived = []  # list[PerceivedFrame], as in the oracle branch
     render_s = 0.0
     with World(scene_for(config)) as world:
         arm = world.bodies["demonstrator"].robot.arm("right")
@@ -185,7 +190,7 @@ class Reproduction:
     smoothed: NDArray[np.float64]
     targets: NDArray[np.float64]
     target_frames: NDArray[np.int64]
-    execution: object
+    execution: Execution
     hand_m: NDArray[np.float64]  # (S, 3) pen tip at every control step
     drawn_uv: NDArray[np.float64]  # (K, 2) the inked trace on the robot's board
     timing: dict
@@ -249,7 +254,7 @@ def reproduce(watched: Watched, config: ImitationConfig,
 
     t0 = time.perf_counter()
     if config.backend == "kinematic":
-        backend = KinematicBackend(arm, max_speed_rad_s=speed)
+        backend: RobotBackend = KinematicBackend(arm, max_speed_rad_s=speed)
         backend.reset(targets[0])
         execution = execute(backend, targets, on_step=record)
     elif config.backend == "pybullet":
@@ -274,7 +279,7 @@ def reproduce(watched: Watched, config: ImitationConfig,
                             "inked_fraction": float(inked.mean())})
 
 
-def _err_stats(err_deg: NDArray) -> dict:
+def _err_stats(err_deg: ArrayLike) -> dict:
     e = np.asarray(err_deg, dtype=float)
     e = e[np.isfinite(e)]
     if e.size == 0:

@@ -23,6 +23,7 @@ and the frame is flagged singular.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -45,7 +46,8 @@ class InverseResult:
 
     @property
     def reachable(self) -> NDArray[np.bool_]:
-        return ~self.clamped.any(axis=1)
+        # numpy's stubs type any(axis=...) as bool | ndarray; on a 2-D array it is an array
+        return cast(NDArray[np.bool_], ~self.clamped.any(axis=1))
 
 
 def _rot_y(a: NDArray) -> NDArray:
@@ -130,11 +132,12 @@ class ClosedFormInverse:
             # with the pitch turned half a circle; it is used when it needs no clamping
             alt = (float(np.angle(np.exp(1j * (pitch + np.pi)))),
                    float(np.copysign(np.pi, roll) - roll - 2.0 * self.delta))
-            best = None
+            best: tuple[NDArray, NDArray, bool] | None = None
             for cand_pitch, cand_roll in ((pitch, roll), alt):
                 sol, flags, sing = self._with_shoulder(cand_pitch, cand_roll, d2, prev)
                 if best is None or (best[1].any() and not flags.any()):
                     best = (sol, flags, sing)
+            assert best is not None  # the loop runs over two candidates
             q[i], clamped[i], el_sing[i] = best
             prev = q[i]
         return InverseResult(q=q, clamped=clamped, shoulder_singular=sh_sing,

@@ -63,7 +63,7 @@ import time
 import zipfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -426,8 +426,11 @@ class InverseModels:
         for i in range(len(idx)):
             has_prev = i > 0 or prev is not None
             if near[i] and has_prev:
-                last_pitch = shoulder[i - 1, 0] if i > 0 else prev[0]
-                last_roll = shoulder[i - 1, 1] if i > 0 else prev[1]
+                if i > 0:
+                    last_pitch, last_roll = shoulder[i - 1, 0], shoulder[i - 1, 1]
+                else:
+                    assert prev is not None  # has_prev
+                    last_pitch, last_roll = prev[0], prev[1]
                 shoulder[i, 0] = last_pitch  # undefined here: keep it
                 side = np.sign(last_roll - roll_sing) or 1.0
                 shoulder[i, 1] = roll_sing + side * one  # 1° off the pitch axis
@@ -442,7 +445,11 @@ class InverseModels:
         elbow_sign = 1.0 if lim[3].mean() > 0 else -1.0
         for i in range(len(idx)):
             if near_el[i] and (i > 0 or prev is not None):
-                yaw[i] = yaw[i - 1] if i > 0 else prev[2]  # undefined here: keep it
+                if i > 0:
+                    yaw[i] = yaw[i - 1]  # undefined here: keep it
+                else:
+                    assert prev is not None
+                    yaw[i] = prev[2]
                 eroll[i] = elbow_sign * one  # the forearm 1° off the yaw axis
                 el[idx[i]] = True
             yaw[i] = np.clip(yaw[i], lim[2, 0], lim[2, 1])
@@ -494,7 +501,8 @@ class InverseModels:
                 arrays[f"{name}.{key}"] = np.asarray(value, dtype=float)
         out = Path(path)
         buf = io.BytesIO()
-        np.savez(buf, **arrays)
+        # numpy's stubs let a ** mapping reach savez's allow_pickle; the keys are array names
+        np.savez(buf, **cast(dict[str, Any], arrays))
         tmp = out.with_name(out.name + ".tmp")
         tmp.write_bytes(buf.getvalue())
         os.replace(tmp, out)
@@ -526,7 +534,7 @@ class InverseModels:
                            f"this program reads version {FORMAT_VERSION}; retrain the models")
         try:
             file_robot, file_arm = meta["robot"], meta["arm"]
-            requested = meta.get("robot_requested", file_robot)
+            requested = cast(str, meta.get("robot_requested", file_robot))
             hp = meta["hyperparameters"]
             layers = meta["layers"]
             arm_obj = load_robot(file_robot).arm(file_arm)
@@ -542,8 +550,8 @@ class InverseModels:
                         n_elbow_samples=hp["n_elbow_samples"], max_iter=hp["max_iter"],
                         patience=hp["patience"], singular_margin_deg=hp["singular_margin_deg"],
                         singular_deg=hp["singular_deg"], seed=hp["seed"],
-                        workspace=Workspace(**{k: tuple(v) if isinstance(v, list) else v
-                                               for k, v in ws.items()}))
+                        workspace=Workspace(**cast(dict[str, Any], {
+                            k: tuple(v) if isinstance(v, list) else v for k, v in ws.items()})))
             nets = {}
             for name in NET_NAMES:
                 n_in, n_hidden, n_out = (int(v) for v in layers[name])

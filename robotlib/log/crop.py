@@ -77,6 +77,8 @@ def crop_log(src: str | os.PathLike[str], dst: str | os.PathLike[str], *,
         info = reader.info
         if info.start_ns is None:
             raise BadInput(f"{src} has no messages to crop")
+        lo: int | None
+        hi: int | None
         if frames is not None:
             a, b = frames
             times = info.frame_times_ns

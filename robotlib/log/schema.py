@@ -421,10 +421,13 @@ class CameraModel:
 
     def to_camera(self) -> Camera:
         """The `vision.camera.Camera` this record describes (the inverse of `from_camera`)."""
+        import numpy as np
+
         from vision.camera import Camera
 
         return Camera(self.width_px, self.height_px, math.degrees(self.hfov_rad),
-                      math.degrees(self.vfov_rad), self.rotation(), list(self.position_m))
+                      math.degrees(self.vfov_rad), self.rotation(),
+                      np.array(self.position_m, dtype=float))
 
     def rotation(self) -> Any:
         """3x3 rotation matrix: columns are the optical frame's x, y, z axes in V."""

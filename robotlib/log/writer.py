@@ -115,6 +115,8 @@ class LogWriter:
         self._n_messages = 0
         self._first_ns: int | None = None
         self._last_ns: int | None = None
+        self._chunk_start: int  # the chunk state: set by _reset_chunk, here and after each flush
+        self._chunk_end: int
         self._reset_chunk()
 
         fields = {"format_version": S.FORMAT_VERSION,

@@ -183,7 +183,7 @@ def parse_bvh(text: str, source: str = "BVH", units: str = "cm") -> PointTraject
                 "nij,nj->ni", r_parent, t_local
             )
             rotations[:, k] = r_parent @ r_local
-    times = np.arange(n_frames) * frame_time_s
+    times = np.arange(n_frames, dtype=float) * frame_time_s
     return PointTrajectories(times, names, positions * scale, 1.0 / frame_time_s, source)
 
 

@@ -131,11 +131,11 @@ def parse_c3d(data: bytes, source: str = "C3D") -> PointTrajectories:
     n_points = int(used.numbers()[0]) & 0xFFFF if used is not None else n_points_h
     if used is not None and n_points != n_points_h:
         raise BadInput(f"{source}: POINT:USED is {n_points} but the header says {n_points_h}")
-    scale = get("POINT:SCALE").scalar() if get("POINT:SCALE") else scale_h
-    rate = get("POINT:RATE").scalar() if get("POINT:RATE") else rate_h
-    data_start = int(get("POINT:DATA_START").numbers()[0]) if get("POINT:DATA_START") else 0
+    scale = p.scalar() if (p := get("POINT:SCALE")) is not None else scale_h
+    rate = p.scalar() if (p := get("POINT:RATE")) is not None else rate_h
+    data_start = int(p.numbers()[0]) if (p := get("POINT:DATA_START")) is not None else 0
     data_start = (data_start & 0xFFFF) or data_start_h
-    units = get("POINT:UNITS").strings()[0] if get("POINT:UNITS") else "mm"
+    units = p.strings()[0] if (p := get("POINT:UNITS")) is not None else "mm"
     if not (np.isfinite(rate) and rate > 0):
         raise BadInput(f"{source}: the point rate must be positive, got {rate}")
     if not np.isfinite(scale) or scale == 0:
@@ -145,9 +145,10 @@ def parse_c3d(data: bytes, source: str = "C3D") -> PointTrajectories:
     n_frames = last - first + 1
     labels: list[str] = []
     for key in ["POINT:LABELS"] + [f"POINT:LABELS{i}" for i in range(2, 100)]:
-        if get(key) is None:
+        p = get(key)
+        if p is None:
             break
-        labels += get(key).strings()
+        labels += p.strings()
     labels = labels[:n_points]
     if len(labels) < n_points:
         labels += [f"POINT{i + 1}" for i in range(len(labels), n_points)]

@@ -26,20 +26,20 @@ def slerp(a: ArrayLike, b: ArrayLike, s: ArrayLike) -> NDArray[np.float64]:
 
     For opposite directions the turn goes through the direction closest to forward (+x).
     """
-    a = np.asarray(a, float) / np.linalg.norm(a)
-    b = np.asarray(b, float) / np.linalg.norm(b)
-    s = np.asarray(s, float)[:, None]
-    axis = np.cross(a, b)
-    sin_t, cos_t = np.linalg.norm(axis), float(a @ b)
+    av = np.asarray(a, float) / np.linalg.norm(a)
+    bv = np.asarray(b, float) / np.linalg.norm(b)
+    sv = np.asarray(s, float)[:, None]
+    axis = np.cross(av, bv)
+    sin_t, cos_t = np.linalg.norm(axis), float(av @ bv)
     theta = np.arctan2(sin_t, cos_t)
     if sin_t < 1e-12:
         if cos_t > 0:
-            return np.repeat(a[None], len(s), axis=0)
-        ref = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
-        axis = np.cross(a, ref)
+            return np.repeat(av[None], len(sv), axis=0)
+        ref = np.array([1.0, 0.0, 0.0]) if abs(av[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+        axis = np.cross(av, ref)
     axis = axis / np.linalg.norm(axis)
-    perp = np.cross(axis, a)  # a turned a quarter towards b
-    return np.cos(s * theta) * a + np.sin(s * theta) * perp
+    perp = np.cross(axis, av)  # a turned a quarter towards b
+    return np.cos(sv * theta) * av + np.sin(sv * theta) * perp
 
 
 def with_registration(
@@ -53,16 +53,16 @@ def with_registration(
         raise BadInput(f"hold_frames must be a positive whole number, got {hold_frames}")
     if not (np.isfinite(transition_s) and transition_s >= 0):
         raise BadInput(f"transition_s must be >= 0 seconds, got {transition_s}")
-    pose = np.asarray(pose, dtype=float)
-    if pose.shape != (3,) or not np.all(np.isfinite(pose)) or np.linalg.norm(pose) < 1e-9:
-        raise BadInput(f"the registration pose must be a finite non-zero 3-vector, got {pose}")
-    pose = pose / np.linalg.norm(pose)
-    hold = np.repeat(pose[None], int(hold_frames), axis=0)
+    pose_v = np.asarray(pose, dtype=float)
+    if pose_v.shape != (3,) or not np.all(np.isfinite(pose_v)) or np.linalg.norm(pose_v) < 1e-9:
+        raise BadInput(f"the registration pose must be a finite non-zero 3-vector, got {pose_v}")
+    pose_v = pose_v / np.linalg.norm(pose_v)
+    hold = np.repeat(pose_v[None], int(hold_frames), axis=0)
     n_move = int(round(transition_s * motion.fps))
     s = np.arange(1, n_move + 1) / (n_move + 1)
     eased = 3 * s**2 - 2 * s**3
-    upper = np.concatenate([hold, slerp(pose, motion.upper[0], eased), motion.upper])
-    lower = np.concatenate([hold, slerp(pose, motion.lower[0], eased), motion.lower])
+    upper = np.concatenate([hold, slerp(pose_v, motion.upper[0], eased), motion.upper])
+    lower = np.concatenate([hold, slerp(pose_v, motion.lower[0], eased), motion.lower])
     n_new = len(hold) + n_move
     wrist = None
     if motion.wrist_board_m is not None:

@@ -234,9 +234,10 @@ def simulate_open_loop_one(
     lo1, hi1 = geom.shoulder_limits_rad
     lo2, hi2 = geom.elbow_limits_rad
     gain, lam2 = params.gain_per_step, params.damping_m**2
-    t1 = min(max(float(theta0[0]), lo1), hi1)
-    t2 = min(max(float(theta0[1]), lo2), hi2)
-    tx, ty = float(target[0]), float(target[1])
+    th0, tg = np.asarray(theta0, dtype=float), np.asarray(target, dtype=float)
+    t1 = min(max(float(th0[0]), lo1), hi1)
+    t2 = min(max(float(th0[1]), lo2), hi2)
+    tx, ty = float(tg[0]), float(tg[1])
 
     def hand(a1: float, a2: float) -> tuple[float, float]:
         a12 = a1 + a2

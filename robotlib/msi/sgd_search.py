@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -87,7 +88,7 @@ def sgd_search(
     estimates = np.empty((len(obs), 2))
     distances = np.empty(len(obs))
     for n in range(len(obs)):  # step 5: one more observation of the actor
-        a, d_last = search_step(lambda p, n=n: score_at(p, n), a, lo, hi, sgd, rng)
+        a, d_last = search_step(partial(score_at, n=n), a, lo, hi, sgd, rng)
         estimates[n] = view.board_to_watcher(a)
         distances[n] = d_last
     return SgdTrace(estimate_m=estimates, distance=distances, evaluations=evaluations)

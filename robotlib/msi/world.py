@@ -129,8 +129,8 @@ def draw_frame(ax: Axes, scene: Scene, geom: ArmGeometry, frame: Frame) -> None:
     for i, p in enumerate(t):
         ax.annotate(str(i), p, xytext=(6, 6), textcoords="offset points", color="tab:blue",
                     fontsize=9)
-    ax.scatter(*scene.true_target_m, s=260, facecolors="none", edgecolors="tab:green", lw=1.5,
-               zorder=3, label="actor's target")
+    ax.scatter(scene.true_target_m[0], scene.true_target_m[1], s=260, facecolors="none",
+               edgecolors="tab:green", lw=1.5, zorder=3, label="actor's target")
     if len(frame.trail_m):
         ax.plot(frame.trail_m[:, 0], frame.trail_m[:, 1], ".", color="tab:green", ms=3,
                 alpha=0.6)
@@ -148,9 +148,9 @@ def draw_frame(ax: Axes, scene: Scene, geom: ArmGeometry, frame: Frame) -> None:
         ax.plot([watcher[-1, 0], frame.guess_m[0]], [watcher[-1, 1], frame.guess_m[1]], "--",
                 color="tab:red", lw=1)
         marker = "o" if frame.guess_index is not None else "X"
-        ax.scatter(*frame.guess_m, s=420 if marker == "o" else 160, marker=marker,
-                   facecolors="none" if marker == "o" else "tab:red", edgecolors="tab:red",
-                   lw=2.5, zorder=5, label="watcher's inference")
+        ax.scatter(frame.guess_m[0], frame.guess_m[1], s=420 if marker == "o" else 160,
+                   marker=marker, facecolors="none" if marker == "o" else "tab:red",
+                   edgecolors="tab:red", lw=2.5, zorder=5, label="watcher's inference")
     else:
         watcher = _arm_points(geom, lay.watcher_base, inverse(geom, lay.rest_hand_m))
     ax.plot(watcher[:, 0], watcher[:, 1], "-o", color="tab:red", lw=4, ms=6, zorder=4,

@@ -13,6 +13,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -161,6 +162,14 @@ def _vec(values, n: int, what: str) -> tuple[float, ...]:
     return values
 
 
+def _vec3(values, what: str) -> tuple[float, float, float]:
+    return cast("tuple[float, float, float]", _vec(values, 3, what))  # _vec checked the length
+
+
+def _vec4(values, what: str) -> tuple[float, float, float, float]:
+    return cast("tuple[float, float, float, float]", _vec(values, 4, what))  # ditto
+
+
 def _joint(raw: dict, robot: str) -> Joint:
     name = raw["name"]
     where = f"{robot} joint {name}"
@@ -169,9 +178,9 @@ def _joint(raw: dict, robot: str) -> Joint:
         axis = (0.0, 0.0, 1.0)
     else:
         origin = np.eye(4)
-        origin[:3, :3] = rpy_matrix(_vec(raw.get("rpy", (0, 0, 0)), 3, f"{where} rpy"))
+        origin[:3, :3] = rpy_matrix(_vec3(raw.get("rpy", (0, 0, 0)), f"{where} rpy"))
         origin[:3, 3] = _vec(raw.get("xyz", (0, 0, 0)), 3, f"{where} xyz")
-        axis = _vec(raw.get("axis", (0, 0, 1)), 3, f"{where} axis")
+        axis = _vec3(raw.get("axis", (0, 0, 1)), f"{where} axis")
     jtype = raw.get("type", "revolute")
     deg = raw.get("limits_deg")
     lower, upper = (math.radians(v) for v in deg) if deg else raw.get("limits", (0.0, 0.0))
@@ -187,9 +196,9 @@ def _joint(raw: dict, robot: str) -> Joint:
 
 def _visual(raw: dict) -> Visual:
     return Visual(shape=raw["shape"], size=tuple(float(v) for v in raw["size"]),
-                  xyz=_vec(raw.get("xyz", (0, 0, 0)), 3, "visual xyz"),
-                  rpy=_vec(raw.get("rpy", (0, 0, 0)), 3, "visual rpy"),
-                  rgba=_vec(raw.get("rgba", (0.7, 0.7, 0.7, 1.0)), 4, "visual rgba"))
+                  xyz=_vec3(raw.get("xyz", (0, 0, 0)), "visual xyz"),
+                  rpy=_vec3(raw.get("rpy", (0, 0, 0)), "visual rpy"),
+                  rgba=_vec4(raw.get("rgba", (0.7, 0.7, 0.7, 1.0)), "visual rgba"))
 
 
 def parse_description(raw: dict) -> Description:
@@ -216,7 +225,7 @@ def parse_description(raw: dict) -> Description:
     }
     markers = tuple(
         Marker(role=m["role"], arm=m["arm"], link=m["link"], colour=m["colour"],
-               radius_m=float(m["radius_m"]), xyz=_vec(m.get("xyz", (0, 0, 0)), 3, "marker"))
+               radius_m=float(m["radius_m"]), xyz=_vec3(m.get("xyz", (0, 0, 0)), "marker"))
         for m in raw.get("marker", [])
     )
     for link in [*visuals, *(m.link for m in markers), *(c.link for c in cameras.values()),

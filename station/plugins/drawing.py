@@ -11,6 +11,7 @@ class (hline, vline, circle, other) and the shape error between them.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from station import draw
 from station.plugins import Plugin, View
 from station.protocol import Message
 from vision.errors import BadInput
+
+if TYPE_CHECKING:
+    from robotlib.robots import Arm
 
 MAX_POINTS = 20000
 
@@ -33,7 +37,7 @@ class Drawing(Plugin):
         self._robot_name = self.options.get("robot", "nao")
         self._arm_name = self.options.get("arm", "right")
         self._point = self.options.get("point", "hand")
-        self._arm = None
+        self._arm: Arm | None = None
         self.demo: list[list[float]] = []
         self.demo_phase: list[str | None] = []  # per demo point, once its state arrives
         self.robot: list[list[float]] = []

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -25,7 +27,7 @@ class RawImage(Plugin):
     title = "raw camera image"
     topics = (FRAME_TOPIC,)
 
-    def __init__(self, options=None) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, options: Mapping[str, str] | None = None) -> None:
         super().__init__(options)
         self._last: Message | None = None
         self._first_ns: int | None = None

@@ -13,6 +13,7 @@ true one.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +23,9 @@ from station.plugins import Plugin, View
 from station.protocol import Message
 from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg, stick_directions
+
+if TYPE_CHECKING:
+    from robotlib.robots import Arm
 
 COLOURS = {"perceived": (220, 60, 0), "true": (0, 150, 0), "robot": (30, 60, 220)}
 THICKNESS = {"true": 6, "robot": 3, "perceived": 2}  # drawn in this order: all stay visible
@@ -37,7 +41,7 @@ class StickFigures(Plugin):
         super().__init__(options)
         self._robot_name = self.options.get("robot", "nao")
         self._arm_name = self.options.get("arm", "right")
-        self._arm = None
+        self._arm: Arm | None = None
         self.figures: dict[str, NDArray[np.float64] | None] = dict.fromkeys(COLOURS)
         self.status = "no perception yet"
 
