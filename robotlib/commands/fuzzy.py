@@ -13,6 +13,7 @@ import json
 import sys
 from pathlib import Path
 
+from robotlib.commands.imitate import seed
 from robotlib.errors import BadInput
 
 
@@ -31,7 +32,7 @@ def register(sub) -> None:
                        description=__doc__)
     p.add_argument("--actor", choices=("ers210", "ers7", "nao"), required=True)
     p.add_argument("--imitator", choices=("ers210", "ers7"), required=True)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--out", type=Path, required=True, help="output directory")
     p.add_argument("--nao-elbow-yaw", choices=("fixed", "free"), default="fixed",
                    help="'free' lets the Nao's elbow yaw move too, breaking the one-to-one "

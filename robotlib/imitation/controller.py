@@ -25,6 +25,7 @@ class Execution:
     times_s: NDArray[np.float64]  # (S,) control step times
     measured: NDArray[np.float64]  # (S, J) joints at each step, radians
     commanded: NDArray[np.float64]  # (S, J) the target in force at each step
+    step_target: NDArray[np.int64]  # (S,) the index of the target each step pursued
     reached: NDArray[np.float64]  # (M, J) joints when each target was met (or timed out)
     reached_in_time: NDArray[np.bool_]  # (M,)
     clamped_targets: tuple[int, ...]  # indices of targets that the backend clamped
@@ -37,7 +38,8 @@ def execute(backend: RobotBackend, targets: ArrayLike, dt_s: float = 1.0 / 30.0,
     t = np.asarray(targets, dtype=float)
     if t.ndim != 2 or t.shape[1] != len(backend.joint_names) or len(t) == 0:
         raise BadInput(f"targets must be (M, {len(backend.joint_names)}), got {t.shape}")
-    times, measured, commanded, reached, in_time, clamped = [], [], [], [], [], []
+    times, measured, commanded, step_target = [], [], [], []
+    reached, in_time, clamped = [], [], []
     for i, target in enumerate(t):
         report = backend.command(target)
         if report.clamped:
@@ -51,6 +53,7 @@ def execute(backend: RobotBackend, targets: ArrayLike, dt_s: float = 1.0 / 30.0,
             times.append(backend.time_s)
             measured.append(q)
             commanded.append(goal)
+            step_target.append(i)
             if on_step is not None:
                 on_step(backend.time_s, q)
             done = np.max(np.abs(q - goal)) <= tolerance_rad
@@ -59,5 +62,6 @@ def execute(backend: RobotBackend, targets: ArrayLike, dt_s: float = 1.0 / 30.0,
                 in_time.append(bool(done))
                 break
     return Execution(times_s=np.array(times), measured=np.array(measured),
-                     commanded=np.array(commanded), reached=np.array(reached),
+                     commanded=np.array(commanded), step_target=np.array(step_target),
+                     reached=np.array(reached),
                      reached_in_time=np.array(in_time), clamped_targets=tuple(clamped))

@@ -48,22 +48,10 @@ def write_results(watched: Watched, config: ImitationConfig, out: Path,
     plot_drawing(out / "drawing.png", demo_uv, rep.drawn_uv, m, title)
     # each control step is placed at the demonstration frame of the target it pursued
     ex = rep.execution
-    step_target = np.searchsorted(np.cumsum(_steps_per_target(ex)), np.arange(len(ex.times_s)),
-                                  side="right")
-    step_frames = rep.target_frames[np.minimum(step_target, len(rep.target_frames) - 1)]
+    step_frames = rep.target_frames[ex.step_target]
     plot_joints(out / "joints.png", arm.joint_names, rep.joints_raw, rep.smoothed, rep.targets,
                 rep.target_frames, rep.joints_closed_form, ex.measured, step_frames, title)
     return m
-
-
-def _steps_per_target(ex) -> np.ndarray:
-    """How many control steps the controller spent on each target."""
-    changes = np.flatnonzero(np.any(np.diff(ex.commanded, axis=0) != 0, axis=1)) + 1
-    bounds = np.concatenate([[0], changes, [len(ex.commanded)]])
-    counts = np.diff(bounds)
-    if len(counts) < len(ex.reached):  # consecutive equal targets
-        counts = np.concatenate([counts, np.zeros(len(ex.reached) - len(counts), dtype=int)])
-    return counts[: len(ex.reached)]
 
 
 def _log_execution(writer, watched: Watched, rep, names) -> None:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from robotlib.imitation.run import ImitationConfig
-from robotlib.log import CameraFrame, CameraModel, LogWriter
+from robotlib.log import CameraFrame, LogWriter
 from robotlib.robots import load_robot
 from vision.markers import JOINTS
 
@@ -46,8 +46,7 @@ def frame_logger(writer: LogWriter, config: ImitationConfig
     def on_frame(i: int, data: dict) -> None:
         t = frame_time_ns(i, config.fps)
         frame, camera, view, p = data["frame"], data["camera"], data["view"], data["perceived"]
-        cf = CameraFrame(seq=i, camera=CameraModel.from_camera(camera, "top"),
-                         data=frame.to_bytes())
+        cf = CameraFrame(seq=i, camera=camera, data=frame.to_bytes())
         writer.write("/camera/frame", cf.to_message(), t)
         writer.write("/vision/blobs", {"frame_seq": i, "blobs": [
             {"colour": str(b.colour), "centre_px": [float(c) for c in b.centre_px],

@@ -168,14 +168,15 @@ def watch(config: ImitationConfig, on_frame: Callable[[int, dict], None] | None 
             render_s += time.perf_counter() - t0
             # perceive with the camera as the log records it, so that a replay of the log
             # sees exactly the same camera
-            camera = CameraModel.from_camera(camera_model(spec, view.camera_pose)).to_camera()
+            recorded = CameraModel.from_camera(camera_model(spec, view.camera_pose), "top")
+            camera = recorded.to_camera()
             if vision is None:
                 vision = VisionPerception(table, config.perception, camera,
                                           demo.motion.registration_frames)
             p = vision.perceive(frame)
             perceived.append(p)
             if on_frame is not None:
-                on_frame(i, {"frame": frame, "camera": camera, "view": view,
+                on_frame(i, {"frame": frame, "camera": recorded, "view": view,
                              "demo_q": demo.demo_q[i], "true_stick": demo.true_stick[i],
                              "perceived": p, "phase": demo.phase(i)})
             if progress is not None:

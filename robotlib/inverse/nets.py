@@ -71,6 +71,7 @@ from threadpoolctl import threadpool_limits
 
 from robotlib.inverse.closed_form import ClosedFormInverse
 from robotlib.inverse.mlp import TanhMLP
+from robotlib.inverse.postprocess import present_rows
 from robotlib.robots import Arm, load_robot
 from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg, stick_directions, stick_error_deg
@@ -267,14 +268,7 @@ def check_sticks(stick: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool
         s = s[None, :]
     if s.ndim != 2 or s.shape[1] != 4:
         raise BadInput(f"stick figures are (N, 4) arrays (r1, q1, r2, q2), got shape {s.shape}")
-    nan = np.isnan(s)
-    partial = nan.any(axis=1) & ~nan.all(axis=1)
-    if partial.any():
-        raise BadInput(f"stick figure frame {int(np.flatnonzero(partial)[0])} is partly NaN; a "
-                       "missing frame must be NaN in all four angles")
-    if np.isinf(s).any():
-        raise BadInput("stick figures contain infinite angles")
-    return s, ~nan.any(axis=1)
+    return s, present_rows(s, "stick figure")
 
 
 class InverseModels:

@@ -24,18 +24,26 @@ from numpy.typing import ArrayLike, NDArray
 from vision.errors import BadInput
 
 
+def present_rows(a: NDArray[np.float64], what: str) -> NDArray[np.bool_]:
+    """Which frames (rows) of a sequence are present: a missing frame is NaN in every column.
+
+    A partly NaN row or an infinite value is a BadInput naming ``what`` (e.g. "joint").
+    """
+    nan = np.isnan(a)
+    partial = nan.any(axis=1) & ~nan.all(axis=1)
+    if partial.any():
+        raise BadInput(f"{what} frame {int(np.flatnonzero(partial)[0])} is partly NaN; a missing "
+                       "frame must be NaN in every column")
+    if np.isinf(a).any():
+        raise BadInput(f"the {what} sequence contains infinite angles")
+    return np.asarray(~nan.any(axis=1))
+
+
 def _check_joints(joints: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     j = np.asarray(joints, dtype=float)
     if j.ndim != 2 or j.shape[1] < 1:
         raise BadInput(f"a joint sequence is an (N, n_joints) array, got shape {j.shape}")
-    nan = np.isnan(j)
-    partial = nan.any(axis=1) & ~nan.all(axis=1)
-    if partial.any():
-        raise BadInput(f"joint frame {int(np.flatnonzero(partial)[0])} is partly NaN; a missing "
-                       "frame must be NaN in every joint")
-    if np.isinf(j).any():
-        raise BadInput("the joint sequence contains infinite angles")
-    return j, ~nan.any(axis=1)
+    return j, present_rows(j, "joint")
 
 
 def moving_average(joints: ArrayLike, window: int = 5) -> NDArray[np.float64]:
