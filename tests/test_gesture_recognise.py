@@ -79,6 +79,30 @@ def test_robot_ink_in_strokes():
     assert recognise_strokes([[[0, 0], [0.05, 0.0], [0.1, 0.0]]]).direction == "right"
 
 
+@pytest.mark.parametrize("offset_m", [0.0, 0.02])
+def test_two_strokes_that_only_touch_are_a_cross(offset_m):
+    # an X drawn like a caret: the second stroke starts on (or just across) the first's start
+    apex = np.array([0.0, 0.3])
+    first = np.array([apex, [-0.15, -0.1]])
+    second = np.array([apex - [offset_m, 0.0], [0.15, -0.1]])
+    f = recognise_strokes(densify((first, second), 0.01))
+    assert f.kind == "cross" and len(f.strokes) == 2
+    np.testing.assert_allclose(f.strokes[1][1], second[1], atol=0.01)
+    # a T: the second stroke drawn down from the middle of the first
+    t = recognise_strokes(densify((np.array([[-0.15, 0.2], [0.15, 0.2]]),
+                                   np.array([[0.0, 0.2], [0.0, -0.15]])), 0.01))
+    assert t.kind == "cross"
+
+
+def test_strokes_that_do_not_meet_or_join_in_a_corner_are_no_cross():
+    first = np.array([[0.0, 0.3], [-0.15, -0.1]])
+    apart = np.array([[0.25, 0.3], [0.4, -0.1]])  # at an angle, but far from the first
+    assert recognise_strokes(densify((first, apart), 0.01)).kind != "cross"
+    for corner in ([[-0.15, 0.3], [0.0, -0.1], [0.15, 0.3]],  # a V drawn in one go
+                   [[0.0, 0.3], [0.0, -0.1], [0.25, -0.1]]):  # an L
+        assert recognise_path(densify((np.array(corner),), 0.01)[0]).kind != "cross"
+
+
 def test_the_clean_circle_starts_where_the_demonstrator_started_and_keeps_w_to_h():
     t = np.radians(200) - np.linspace(0, 2 * np.pi, 40)  # clockwise from lower left
     path = np.c_[0.2 * np.cos(t), 0.1 * np.sin(t)]

@@ -57,9 +57,13 @@ TAU_DEPTH_ABS_FACTOR = 2.0
 # tolerance's precision is worth having only if it explains more path than the tolerance band is
 # wide (minimum description length: parameter and data are coded at the same precision).
 PARAM_PRICE_TAUS = 1.0
-# A cross's strokes cross each other away from their ends: within the middle 60% of both. (A
-# closed figure's sides may overshoot a corner; a cross's arms are comparable in length.)
-CROSS_END_FRACTION = 0.2
+# A cross is two strokes that meet, the pen lifted between them: their lines intersect on both
+# strokes, each extended by one tolerance at its ends (a stroke drawn to the other's line, or
+# stopping a tolerance short of it, touches it: people draw to a tolerance, and the X some
+# people draw meets at the top like a caret); and the pen-up move is a move, not a corner: the
+# second stroke starts at least `CLOSURE_FRACTION` of the longer stroke from where the first
+# ended (an L or a V drawn in one go turns a corner there). Among the figures only the cross has
+# two strokes with the pen lifted between them.
 CROSS_MIN_ANGLE_DEG = 30.0  # and not nearly parallel
 # Closed or open: a figure is closed when it ends nearer its start than this fraction of its
 # longest stroke or side. An X of two strokes crossing at their middles at 90° ends 0.7 stroke
@@ -326,7 +330,8 @@ def fit_polygon(ctx: Context, corners: int) -> Hypothesis | None:
 
 
 def fit_cross(ctx: Context) -> Hypothesis | None:
-    """The cheapest pair of crossing strokes joined by a pen-up move."""
+    """The cheapest pair of strokes that meet (each straight, or bowed no more than an arm's
+    swing, like a line), joined by a pen-up move."""
     m, t = ctx.measure, ctx.tables
     n = m.n
     pts = np.concatenate([m.q, m.depth[:, None]], axis=1)
@@ -337,7 +342,6 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
     order = (jj > ii) & (bb > jj)
     ii, jj, bb = ii[order], jj[order], bb[order]
     cos_max = np.cos(np.radians(CROSS_MIN_ANGLE_DEG))
-    lo = CROSS_END_FRACTION
     for a in range(n - 3):
         if not np.any(np.isfinite(ctx.outside[a])):
             continue
@@ -354,12 +358,17 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
             t2 = (r[:, 0] * d1[:, 1] - r[:, 1] * d1[:, 0]) / den
         n1, n2 = np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1)
         cos = np.abs(np.sum(d1 * d2, axis=1)) / np.maximum(n1 * n2, 1e-12)
+        longer = np.maximum(n1, n2)
         gap = np.linalg.norm(t.end[j, b] - t.start[a, i], axis=1)
-        good = ((np.abs(den) > 1e-12) & (t1 > lo) & (t1 < 1 - lo) & (t2 > lo) & (t2 < 1 - lo)
-                & (cos < cos_max) & (gap >= CLOSURE_FRACTION * np.maximum(n1, n2)))
+        lift = np.linalg.norm(t.start[j, b] - t.end[a, i], axis=1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s1, s2 = m.tau / n1, m.tau / n2  # one tolerance, as a fraction of each stroke
+        good = ((np.abs(den) > 1e-12) & (t1 >= -s1) & (t1 <= 1 + s1) & (t2 >= -s2)
+                & (t2 <= 1 + s2) & (cos < cos_max) & (gap >= CLOSURE_FRACTION * longer)
+                & (lift >= CLOSURE_FRACTION * longer))
         if not good.any():
             continue
-        cost = t.line_cost[a, i] + moves[i, j] + t.line_cost[j, b] + ctx.outside[a, b]
+        cost = t.cost[a, i] + moves[i, j] + t.cost[j, b] + ctx.outside[a, b]
         cost = np.where(good, cost, np.inf)
         k = int(np.argmin(cost))
         if np.isfinite(cost[k]) and (best is None or cost[k] < best[0]):
@@ -367,7 +376,7 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
     if best is None:
         return None
     _, a, i_, j_, b = best
-    fig_resid = float(t.line_cost[a, i_] + moves[i_, j_] + t.line_cost[j_, b])
+    fig_resid = float(t.cost[a, i_] + moves[i_, j_] + t.cost[j_, b])
     fig = fig_resid + 8 * ctx.price
     geometry = CrossFit(np.stack([t.start[a, i_], t.end[a, i_]]),
                         np.stack([t.start[j_, b], t.end[j_, b]]))

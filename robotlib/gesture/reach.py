@@ -24,9 +24,32 @@ from numpy.typing import ArrayLike, NDArray
 REACH_PRICE = 0.1
 
 
+def sphere_arc_length(points_m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(N,) cumulative path length measured on the sphere about the shoulder, metres: each
+    step as ``sqrt((r_mean * angle)^2 + (r_j - r_i)^2)``, the metric of the reach's geodesic.
+
+    A sampled path's chords cut inside the sphere: a fast rise sampled at 15 fps measures
+    shorter than the great circle it follows, and that slack would let a reach take part of
+    the figure for free. Measured step by step in the geodesic's own metric, a path is never
+    shorter than the geodesic between its ends (the triangle inequality on the sphere), and is
+    as long only if it follows it.
+
+    >>> p = np.array([[0.0, 0.0, -0.5], [0.5, 0.0, 0.0], [0.0, 0.0, 0.5]])
+    >>> sphere_arc_length(p).round(4).tolist()  # two quarter turns of radius 0.5
+    [0.0, 0.7854, 1.5708]
+    """
+    p = np.asarray(points_m, dtype=float)
+    r = np.linalg.norm(p, axis=1)
+    a, b, ra, rb = p[:-1], p[1:], r[:-1], r[1:]
+    cos = np.sum(a * b, axis=1) / np.maximum(ra * rb, 1e-12)
+    angle = np.arccos(np.clip(cos, -1.0, 1.0))
+    step = np.sqrt((0.5 * (ra + rb) * angle) ** 2 + (rb - ra) ** 2)
+    return np.concatenate([[0.0], np.cumsum(step)])
+
+
 def reach_cost(points_m: NDArray[np.float64], arc_length_m: NDArray[np.float64],
-               first: ArrayLike, last: ArrayLike, price: float = REACH_PRICE
-               ) -> NDArray[np.float64]:
+               first: ArrayLike, last: ArrayLike, price: float = REACH_PRICE,
+               sphere_length_m: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """Cost (metres) of explaining the path from ``first`` to ``last`` as one reach.
 
     Parameters
@@ -35,15 +58,19 @@ def reach_cost(points_m: NDArray[np.float64], arc_length_m: NDArray[np.float64],
     arc_length_m : (N,) cumulative path length, metres.
     first, last : frame indices (broadcastable integer arrays).
     price : price per metre of path.
+    sphere_length_m : (N,) `sphere_arc_length` of the points (computed if not given): the
+        detour beyond the geodesic is measured in the geodesic's metric.
     """
     i, j = np.asarray(first), np.asarray(last)
     length = arc_length_m[j] - arc_length_m[i]
+    sphere = sphere_arc_length(points_m) if sphere_length_m is None else sphere_length_m
+    on_sphere = sphere[j] - sphere[i]
     ri = np.linalg.norm(points_m[i], axis=-1)
     rj = np.linalg.norm(points_m[j], axis=-1)
     cos = np.sum(points_m[i] * points_m[j], axis=-1) / np.maximum(ri * rj, 1e-12)
     angle = np.arccos(np.clip(cos, -1.0, 1.0))
     geo = np.sqrt((0.5 * (ri + rj) * angle) ** 2 + (rj - ri) ** 2)
-    return np.asarray(price * length + np.maximum(length - geo, 0.0), dtype=float)
+    return np.asarray(price * length + np.maximum(on_sphere - geo, 0.0), dtype=float)
 
 
 def move_cost(points_m: NDArray[np.float64], arc_length_m: NDArray[np.float64],

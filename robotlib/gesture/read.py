@@ -10,8 +10,11 @@ The steps of DESIGN.md §14 in order, each a pure function of the one before:
 The search for the drawing part already weighed every figure model against the approach and the
 retreat; that choice is kept, and the figure of that kind is fitted again on the drawing plane.
 Where it explains too little there (the part's ends trimmed, the plane tilted a little), it is
-fitted on the plane the search saw it in, the frontal plane; only if it fails there too is the
-drawing ``other``.
+fitted on the plane the search saw it in, the frontal plane. Where that fails too, the search's
+own fit stands: it is the figure that explained the path best, fitted to the span it explained
+(trimming a pause or a reach's tail off the part's ends can open a closed figure's last corner,
+and the refit judges the trimmed part with its own tolerance); only if that explains too little
+(`models.MIN_EXPLAINED`) is the drawing ``other``.
 """
 
 from __future__ import annotations
@@ -20,9 +23,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robotlib.gesture.plane import fit_plane
-from robotlib.gesture.recognise import recognise_path
+from robotlib.gesture.recognise import figure_of, recognise_path
 from robotlib.gesture.records import GestureReading
-from robotlib.gesture.segment import find_drawing, prepare_path
+from robotlib.gesture.segment import prepare_path, search_drawing
 from robotlib.motion.records import ArmMotion
 
 
@@ -50,7 +53,7 @@ def read_gesture(path_m: ArrayLike) -> GestureReading:
     BadInput
         See `find_drawing`.
     """
-    part = find_drawing(path_m)
+    part, searched = search_drawing(path_m)
     points, frames = prepare_path(path_m)
     lo = int(np.searchsorted(frames, part.first))
     hi = int(np.searchsorted(frames, part.last))
@@ -66,4 +69,9 @@ def read_gesture(path_m: ArrayLike) -> GestureReading:
         if best is None or (best.figure.kind == "other" and figure.kind != "other"):
             best = reading
     assert best is not None
+    if best.figure.kind == "other" and searched.kind != "other":
+        span = part.plane.project(points[searched.first:searched.last + 1])
+        figure = figure_of(searched, (part.first, part.last), span)
+        if figure.kind != "other":
+            best = GestureReading(part, part.plane, part.plane.project(drawing), figure)
     return best

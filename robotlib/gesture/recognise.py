@@ -42,7 +42,9 @@ def _resample(q: NDArray[np.float64], depth: NDArray[np.float64], n: int
     return out, np.interp(t, s, depth), index
 
 
-def _figure(h: Hypothesis, segment: tuple[int, int], q: NDArray[np.float64]) -> Figure:
+def figure_of(h: Hypothesis, segment: tuple[int, int], q: NDArray[np.float64]) -> Figure:
+    """The `Figure` of a hypothesis over the points ``q`` (N, 2) of ``segment``: ``other``
+    (the path itself) when it explains less than `models.MIN_EXPLAINED` of its path."""
     if h.kind != "other" and h.explained < models.MIN_EXPLAINED:
         h = Hypothesis("other", None, None, h.first, h.last, h.cost_m, h.figure_cost_m,
                        h.explained, FreeFit(q), h.strokes)
@@ -109,7 +111,7 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
     found = models.all_hypotheses(models.make_context(m, tables, outside), kinds)
     if not found:
         raise BadInput("recognise: no figure could be fitted to the drawing")
-    return _figure(found[0], (first_frame, first_frame + n_in - 1), q)
+    return figure_of(found[0], (first_frame, first_frame + n_in - 1), q)
 
 
 def recognise_strokes(strokes: Sequence[ArrayLike]) -> Figure:

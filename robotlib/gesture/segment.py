@@ -32,7 +32,7 @@ from robotlib.gesture import models
 from robotlib.gesture.models import Hypothesis
 from robotlib.gesture.pieces import PathMeasure, piece_tables
 from robotlib.gesture.plane import DrawingPlane, frontal_plane
-from robotlib.gesture.reach import reach_cost
+from robotlib.gesture.reach import reach_cost, sphere_arc_length
 from robotlib.gesture.records import DrawingPart
 from vision.errors import BadInput
 
@@ -103,8 +103,9 @@ def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: Drawin
     m = PathMeasure(q, plane.depth(points[index]), np.diff(arc[index]), tau, tau_d)
     tables = piece_tables(m, models.MAX_STROKE_TURN_RAD, models.param_price(tau))
     a, b = np.meshgrid(index, index, indexing="ij")
-    outside = (reach_cost(points, arc, np.zeros_like(a), a)
-               + reach_cost(points, arc, b, np.full_like(b, n_all - 1)))
+    sphere = sphere_arc_length(points)
+    outside = (reach_cost(points, arc, np.zeros_like(a), a, sphere_length_m=sphere)
+               + reach_cost(points, arc, b, np.full_like(b, n_all - 1), sphere_length_m=sphere))
     if allowed is not None:
         outside = np.where(allowed, outside, np.inf)
     ctx = models.make_context(m, tables, outside)
@@ -191,6 +192,13 @@ def find_drawing(path_m: ArrayLike) -> DrawingPart:
     BadInput
         Too few finite frames, a hand that does not move, a path that is not (N, 3).
     """
+    return search_drawing(path_m)[0]
+
+
+def search_drawing(path_m: ArrayLike) -> tuple[DrawingPart, Hypothesis]:
+    """`find_drawing`, and the search's own figure: the hypothesis that won, fitted on the
+    frontal plane (``part.plane``) to its own span, in frames of the valid rows (subtract
+    ``prepare_path``'s first frame to index ``part.plane.project`` of those rows)."""
     points, frames = prepare_path(path_m)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
     step = np.diff(arc)
@@ -213,6 +221,7 @@ def find_drawing(path_m: ArrayLike) -> DrawingPart:
     first, last = _trim_pauses(points, h.first, h.last)
     strokes = tuple((max(s, first), min(e, last)) for s, e in h.strokes if e > first and s < last)
     off = int(frames[0])
-    return DrawingPart(first + off, last + off, tuple((s + off, e + off) for s, e in strokes),
+    part = DrawingPart(first + off, last + off, tuple((s + off, e + off) for s, e in strokes),
                        h.kind, plane, float(h.cost_m), float(arc[first]),
                        float(arc[-1] - arc[last]))
+    return part, h
