@@ -92,8 +92,8 @@ def test_plotting_does_not_touch_matplotlib_at_import():
 # These are regression floors; the targets of 90% per action are checked below, where the
 # known gaps are named.
 ACHIEVED = {
-    0.0: {"a1": 6, "a2": 8, "a3": 8, "a8": 5, "a9": 8, "a10": 7, "a11": 7},
-    2.5: {"a1": 6, "a2": 8, "a3": 7, "a8": 5, "a9": 8, "a10": 7, "a11": 8},
+    0.0: {"a1": 6, "a2": 8, "a3": 8, "a8": 7, "a9": 8, "a10": 7, "a11": 8},
+    2.5: {"a1": 6, "a2": 8, "a3": 7, "a8": 7, "a9": 8, "a10": 7, "a11": 8},
 }
 TARGET = 0.9
 
@@ -113,9 +113,9 @@ def test_all_clips_do_no_worse_than_measured(noise_deg, seed, capsys):
 
 @pytest.mark.slow
 @needs_utd
-@pytest.mark.xfail(reason="below 90%: a1 s1 swipes rise diagonally (read as down-left or too "
-                          "short), a8 s1 crosses barely cross, one a10 and one a11 clip; see "
-                          "the measured table", strict=False)
+@pytest.mark.xfail(reason="below 90%: two a1 s1 swipes of 3 frames at 15 fps fall diagonally "
+                          "(read as down-left); one a10 clip (read as a square); see the "
+                          "measured table", strict=False)
 def test_all_clips_meet_the_targets():
     rates = {a: ok / n for a, (ok, n) in summarise(evaluate_clips(_clips())).items()}
     assert all(rates[a] >= TARGET for a in ("a1", "a2", "a8", "a9", "a10", "a11")), rates
