@@ -64,6 +64,8 @@ METRICS: dict[str, tuple[str, ...]] = {
     "inverse_joint_max_deg": ("inverse", "joint_error_deg", "max"),
     "drawing_level": ("drawing", "level"),
     "drawing_shape_error": ("drawing", "shape_error"),
+    "drawing_perceived_shape_error": ("drawing", "perceived_shape_error"),
+    "drawing_plan_shape_error": ("drawing", "plan_shape_error"),
     "drawing_closure": ("drawing", "closure"),
     "drawing_demo_closure": ("drawing", "demo_closure"),
     "drawing_inked_fraction": ("drawing", "inked_fraction"),

@@ -166,6 +166,11 @@ class Drawing:
     robot_figure: dict[str, object] | None = None
     true_figure: dict[str, object] | None = None  # a scripted figure: what it is
     reference: str | None = None
+    # where the shape error comes from: the drawing part read from the perceived hand path
+    # against the reference (perception and segmentation), and the ink against the pen's
+    # planned path on the board (execution)
+    perceived_shape_error: float | None = None
+    plan_shape_error: float | None = None
 
 
 def path_length(uv: NDArray[np.float64]) -> float:
@@ -233,6 +238,16 @@ def compare(demo_uv: NDArray[np.float64] | None, robot_uv: NDArray[np.float64],
     return Drawing(demo_uv, robot_uv, strokes, planned, source, shape_error(demo_uv, robot_uv),
                    classify_path(demo_uv), classify_path(robot_uv), closure(robot_uv),
                    closure(demo_uv), inked, pen)
+
+
+def shape_error_or_none(path_a: ArrayLike | None, path_b: ArrayLike | None) -> float | None:
+    """`shape_error`, or None when either path is missing or has fewer than two points."""
+    if path_a is None or path_b is None:
+        return None
+    try:
+        return shape_error(path_a, path_b)
+    except BadInput:
+        return None
 
 
 def reference_drawing(demo: Demonstration) -> tuple[NDArray[np.float64] | None, str | None]:

@@ -39,6 +39,7 @@ from robotlib.pipeline.drawing import (
     compare,
     ink_figure,
     reference_drawing,
+    shape_error_or_none,
     robot_drawing,
     true_figure,
 )
@@ -246,17 +247,20 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
         rep.execution.pen, rep.board, rep.pen_m, planned_m, pressing)
     demo_uv, reference = reference_drawing(watched.demo)
     drawing = compare(demo_uv, path, strokes, planned, source, pen)
-    demo_figure = None
+    reading = None
     if plan is not None:
-        demo_figure = plan.reading.figure.as_dict()
+        reading = plan.reading
     else:
         with contextlib.suppress(BadInput):
-            demo_figure = read_demonstration(watched.perception.sticks, watched.demo.performed,
-                                             watched.perception.segment_lengths
-                                             )[1].figure.as_dict()
+            reading = read_demonstration(watched.perception.sticks, watched.demo.performed,
+                                         watched.perception.segment_lengths)[1]
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
-                   demo_figure=demo_figure, robot_figure=ink_figure(strokes),
+                   demo_figure=None if reading is None else reading.figure.as_dict(),
+                   robot_figure=ink_figure(strokes),
+                   perceived_shape_error=shape_error_or_none(
+                       demo_uv, None if reading is None else reading.path_uv_m),
+                   plan_shape_error=shape_error_or_none(planned, path),
                    true_figure=true_figure(watched.demo, config), reference=reference)
 
 
@@ -361,6 +365,8 @@ def summary_table(m: dict[str, Any]) -> str:
         f"{f(r['overall']['mean'])}",
         f"drawing: demonstrator '{d['demo_class']}', robot '{d['robot_class']}', "
         f"shape error {f(d['shape_error'])}, closure {d['closure']:.3f}",
+        f"  shape error of the perceived drawing part {f(d.get('perceived_shape_error'))}, "
+        f"of the ink against the planned pen path {f(d.get('plan_shape_error'))}",
         f"inverse vs closed form: RMS {f(m['inverse']['joint_error_deg']['rms'])} deg; "
         f"frames {m['frames']['with_figure']}/{m['frames']['demonstration']} perceived",
     ]
