@@ -36,6 +36,18 @@ def test_short_gaps_are_interpolated_and_flagged() -> None:
     assert out[4] is frames[4] and out[8] is frames[8]
 
 
+def test_frames_a_log_lost_are_never_filled_nor_bridged_across() -> None:
+    frames, _ = _frames(12, {7}, n_reg=2)
+    lost = PerceivedFrame(np.full(4, np.nan), "lost")
+    frames[4] = frames[5] = lost
+    out = bridge_gaps(frames)
+    assert [p.status for p in out[4:6]] == ["lost"] * 2 and not out[4].has_figure
+    assert out[7].status == "interpolated"  # a marker missing beside them is bridged
+    frames[6] = PerceivedFrame(np.full(4, np.nan), "missing")  # after the lost ones
+    out = bridge_gaps(frames)
+    assert out[6].status == "missing"  # a lost frame before it: nothing to bridge from
+
+
 def test_long_gaps_and_gaps_at_the_ends_stay_missing() -> None:
     frames, _ = _frames(14, {2, 3, 4, 5} | {8} | {13}, n_reg=1)
     frames[1] = PerceivedFrame(np.full(4, np.nan), "missing")  # a gap right after registration

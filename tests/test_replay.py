@@ -77,3 +77,38 @@ def test_truncated_log_replays_what_is_left(tmp_path):
     assert rec["frames_read"] == m["frames"]["total"] and rec["stopped_at_byte"] > 0
     assert rec["lost"] and "byte" in rec["describe"]
     assert "lost" in proc.stderr
+
+
+def _chunk_flipped(tmp_path: Path, k: int) -> Path:
+    """logs/circle.mcap with one byte flipped in the middle of its chunk ``k``."""
+    from mcap.reader import make_reader
+
+    data = bytearray((LOGS / "circle.mcap").read_bytes())
+    with (LOGS / "circle.mcap").open("rb") as f:
+        chunks = sorted(make_reader(f).get_summary().chunk_indexes,
+                        key=lambda c: c.chunk_start_offset)
+    c = chunks[k]
+    data[c.chunk_start_offset + c.chunk_length // 2] ^= 0xFF
+    path = tmp_path / f"flip{k}.mcap"
+    path.write_bytes(bytes(data))
+    return path
+
+
+@pytest.mark.parametrize("chunk, lost", [(0, "0-7"), (3, "24-31")])
+def test_a_damaged_chunk_in_the_middle_loses_only_its_frames(tmp_path, capsys, chunk, lost):
+    """Chunk 0 holds registration frames, chunk 3 the start of the drawing: the frames of the
+    damaged chunk are replayed as lost, in their place, and the rest as recorded."""
+    out = tmp_path / "out"
+    assert main(["replay", str(_chunk_flipped(tmp_path, chunk)), "--out", str(out)]) == 0
+    assert f"camera frames {lost}" in capsys.readouterr().err
+    m = json.loads((out / "metrics.json").read_text())
+    full = json.loads((LOGS / "circle.metrics.json").read_text())
+    assert m["frames"]["total"] == full["frames"]["total"] == 120
+    assert m["log_recovery"]["frames_lost"] == 8
+    if chunk == 0:  # registration frames: still counted as registration, none lost after
+        assert m["frames"]["status"]["registering"] == 10 and "lost" not in m["frames"]["status"]
+    else:
+        assert m["frames"]["status"]["lost"] == 8
+    assert m["drawing"]["robot_class"] == "circle"
+    assert m["drawing"]["shape_error"] < 1.5 * full["drawing"]["shape_error"]
+    assert m["perception"]["stick_error_deg"]["overall"]["mean"] < 1.0

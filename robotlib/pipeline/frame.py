@@ -110,40 +110,55 @@ def observe_log(path: Path, config: ImitationConfig) -> LoggedDemonstration:
         recovery = reader.info.recovery
     if not frames:
         raise BadInput(f"{path} holds no camera frames to replay")
-    order = sorted(frames)
-    if order != list(range(len(order))):
-        raise BadInput(f"{path}: camera frames are not numbered 0..{len(order) - 1}")
-    n = len(order)
-    has_truth = len(truth_s) == n and len(truth_q) == n
-    phases = [phase.get(i, "") for i in order]
+    # a damaged log can lose chunks in the middle: their frames are replayed as lost (no
+    # frame, no truth), in their place, so that the frames after them keep their times
+    n = max(frames) + 1
+    known = [i for i in range(n) if i in frames]
+    phases = _fill_phases([phase.get(i, "") if i in frames else None for i in range(n)])
     n_reg = sum(p == REGISTRATION for p in phases) or 10
     drawing = np.array([p == DEMONSTRATION for p in phases]) if any(phases) else \
         np.arange(n) >= n_reg
     performed = drawing | np.array([p == PERFORMING for p in phases])
+    # the truth of every frame kept with its frame (a frame's truth can sit in the next chunk)
+    truthful = [i for i in known if i in truth_s and i in truth_q]
+    has_truth = bool(truthful)
+    stick = np.full((n, 4), np.nan)
+    demo_q = np.full((n, 4), np.nan)
+    wrist = np.full((n, 3), np.nan)
+    dirs = np.tile(np.array([[0.0, -1.0, 0.0]]), (n, 2, 1))  # placeholders, not truth
     if has_truth:
-        stick = np.array([truth_s[i] for i in order], dtype=float)
-        demo_q = np.array([truth_q[i] for i in order], dtype=float)
-        pts = load_robot("demonstrator").arm("right").points(demo_q)
-        wrist = pts["wrist"] - pts["shoulder"]
-        dirs = stick_directions(stick)
-    else:
-        stick = np.full((n, 4), np.nan)
-        demo_q = np.full((n, 4), np.nan)
-        wrist = np.full((n, 3), np.nan)
-        dirs = np.tile(np.array([[0.0, -1.0, 0.0]]), (n, 2, 1))
+        stick[truthful] = [truth_s[i] for i in truthful]
+        demo_q[truthful] = [truth_q[i] for i in truthful]
+        pts = load_robot("demonstrator").arm("right").points(demo_q[truthful])
+        wrist[truthful] = pts["wrist"] - pts["shoulder"]
+        dirs[truthful] = stick_directions(stick[truthful])
     motion = ArmMotion(np.arange(n) / config.fps, dirs[:, 0], dirs[:, 1], str(path),
                        config.fps, registration_frames=n_reg)
     demo = Demonstration(motion=motion, demo_q=demo_q, true_stick=stick, wrist_body_m=wrist,
                          drawing=drawing, performed=performed, has_truth=has_truth,
                          scripted=config.motion_path is None and config.figure is not None)
     obs = []
-    for k, i in enumerate(order):
+    for i in range(n):
+        if i not in frames:
+            obs.append(Observation(i, phases[i], lost=True))
+            continue
         cf = frames[i]
-        truth = GroundTruth(demo_q[k], stick[k]) if has_truth else None
-        obs.append(Observation(k, phases[k],
+        truth = GroundTruth(demo_q[i], stick[i]) if i in truth_s and i in truth_q else None
+        obs.append(Observation(i, phases[i],
                                YUV422Frame.from_bytes(cf.data, cf.width_px, cf.height_px),
                                cf.camera.to_camera(), truth, cf.camera))
     return LoggedDemonstration(demo, tuple(obs), recovery)
+
+
+def _fill_phases(phases: list[str | None]) -> list[str]:
+    """Each lost frame's phase (None) taken from the frame before it (the first frames' from
+    the first frame kept)."""
+    first = next((p for p in phases if p is not None), "")
+    out, last = [], first
+    for p in phases:
+        last = last if p is None else p
+        out.append(last)
+    return out
 
 
 def camera_view(robot: str, demo_q: NDArray[np.float64]) -> RenderedView:

@@ -39,8 +39,8 @@ from robotlib.pipeline.drawing import (
     compare,
     ink_figure,
     reference_drawing,
-    shape_error_or_none,
     robot_drawing,
+    shape_error_or_none,
     true_figure,
 )
 from robotlib.pipeline.execute import Execution, run_targets
@@ -56,7 +56,13 @@ from robotlib.pipeline.metrics import (
     Timing,
     TrackingErrors,
 )
-from robotlib.pipeline.records import JointTrajectory, Observation, PerceivedFrame, Perception
+from robotlib.pipeline.records import (
+    LOST,
+    JointTrajectory,
+    Observation,
+    PerceivedFrame,
+    Perception,
+)
 from robotlib.pipeline.records import Targets as TargetPoints
 from robotlib.pipeline.smooth import WINDOW
 from robotlib.pipeline.stick_figure import SOURCES, bridge_gaps
@@ -133,9 +139,9 @@ def perceive(observations: Any, config: ImitationConfig, n_register: int,
     gc.freeze()
     try:
         for obs in observations:
-            p = source.perceive(obs)
+            p = source.lost(obs) if obs.lost else source.perceive(obs)
             frames.append(p)
-            if sink is not None:
+            if sink is not None and not obs.lost:
                 messages.write_frame(sink, obs, p, config.fps, names)
             if progress is not None:
                 progress(obs.index + 1, n_frames)
@@ -291,12 +297,15 @@ def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: Imita
     seen = np.all(np.isfinite(sticks), axis=1) & demo.drawing
     perception, reproduction = StickErrors.none(), StickErrors.none()
     if demo.has_truth:
-        perception = StickErrors.of(sticks[seen], demo.true_stick[seen])
-        reproduction = StickErrors.of(arm.stick(rep.execution.reached),
-                                      demo.true_stick[rep.targets.frames])
+        known = np.all(np.isfinite(demo.true_stick), axis=1)  # all but frames a log lost
+        perception = StickErrors.of(sticks[seen & known], demo.true_stick[seen & known])
+        at = known[rep.targets.frames]
+        reproduction = StickErrors.of(arm.stick(rep.execution.reached)[at],
+                                      demo.true_stick[rep.targets.frames][at])
     ex = rep.execution
     n_seen = int(seen.sum())
-    perceive_s = watched.perception.seconds
+    perceive_s = watched.perception.seconds[
+        np.array([p.status != LOST for p in watched.perception.frames], dtype=bool)]
     timing = Timing(
         render_ms_per_frame=1e3 * watched.render_s / max(demo.n_frames, 1),
         perception_ms_per_frame=1e3 * float(np.mean(perceive_s)) if perceive_s.size else 0.0,

@@ -27,6 +27,7 @@ from vision.markers import Markers
 REGISTERING = "registering"
 INTERPOLATED = "interpolated"
 ORACLE = "oracle"
+LOST = "lost"  # a frame a damaged log lost: nothing to perceive
 
 
 def _frozen(a: NDArray[np.float64] | Sequence[float]) -> NDArray[np.float64]:
@@ -55,14 +56,16 @@ class Observation:
     camera: Camera | None = None
     truth: GroundTruth | None = None
     camera_record: CameraModel | None = None  # the camera as the log records it
+    lost: bool = False  # a frame a damaged log lost (no frame, no truth): see `LOST`
 
 
 @dataclass(frozen=True, eq=False)
 class PerceivedFrame:
     """Step 5's output for one frame: the figure (NaN when none) and why.
 
-    ``status``: ``registering``, ``oracle``, ``interpolated`` (a short gap bridged), or the
-    estimator's (``ok``, flags such as ``ray_missed``, ``missing``, ``ambiguous``).
+    ``status``: ``registering``, ``oracle``, ``interpolated`` (a short gap bridged), ``lost``
+    (the frame was lost from a damaged log), or the estimator's (``ok``, flags such as
+    ``ray_missed``, ``missing``, ``ambiguous``).
     """
 
     stick: NDArray[np.float64]  # (4,), NaN when no figure

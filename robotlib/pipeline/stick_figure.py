@@ -28,7 +28,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.pipeline.markers import MarkerFinder, MarkerObservation
-from robotlib.pipeline.records import INTERPOLATED, ORACLE, REGISTERING, Observation, PerceivedFrame
+from robotlib.pipeline.records import (
+    INTERPOLATED,
+    LOST,
+    ORACLE,
+    REGISTERING,
+    Observation,
+    PerceivedFrame,
+)
 from robotlib.registry import Registry
 from vision.camera import Camera
 from vision.colour_table import ColourTable
@@ -41,6 +48,10 @@ from vision.stick_figure import direction_to_rq, stick_directions
 
 #: Longest run of frames without a figure that `bridge_gaps` fills (at 15 fps: 0.2 s).
 MAX_GAP_FRAMES = 3
+
+#: Frames `bridge_gaps` neither fills nor bridges across: the registration, and frames a
+#: damaged log lost (no truth there to measure a filled figure against).
+_NOT_BRIDGED = (REGISTERING, LOST)
 
 _NO_FIGURE = np.full(4, np.nan)
 _NO_FIGURE.setflags(write=False)
@@ -59,6 +70,13 @@ class StickFigureSource(ABC):
     @abstractmethod
     def perceive(self, observation: Observation) -> PerceivedFrame:
         """The next frame's figure."""
+
+    def lost(self, observation: Observation) -> PerceivedFrame:
+        """A frame the log lost: a registration frame still counts as one (without a figure),
+        any later one has status ``lost``."""
+        if observation.index < self.n_register:
+            return PerceivedFrame(_NO_FIGURE, REGISTERING)
+        return PerceivedFrame(_NO_FIGURE, LOST)
 
     def segment_lengths(self) -> tuple[float, float] | None:
         """The upper and lower arm's lengths as registered (in the estimator's units: only
@@ -83,7 +101,7 @@ class VisionSource(StickFigureSource):
         self._make_estimator = estimator
         self.estimator: StickFigureEstimator | None = None
         self._camera: Camera | None = None
-        self._pending: list[Markers] = []
+        self._pending: list[Markers | None] = []  # None: a registration frame the log lost
         self.last: MarkerObservation | None = None  # the last frame's steps 2-4 (timed)
 
     def perceive(self, observation: Observation) -> PerceivedFrame:
@@ -97,18 +115,28 @@ class VisionSource(StickFigureSource):
         if self._camera is None:
             self._camera = observation.camera  # the registration's camera
         if self.estimator is None:
-            self._pending.append(m)
-            if len(self._pending) == self.n_register:
-                good = [p for p in self._pending if p.complete]
-                if not good:
-                    raise BadInput("registration failed: no frame of the first "
-                                   f"{self.n_register} shows all three markers")
-                self.estimator = self._make_estimator(self._camera, len(good)).register(good)
+            self._register(m)
             return PerceivedFrame(_NO_FIGURE, REGISTERING, time.perf_counter() - t0, m,
                                   seen.blobs)
         figure, status = self.estimator.estimate(m)
         stick = _NO_FIGURE if figure is None else figure.as_array()
         return PerceivedFrame(stick, status, time.perf_counter() - t0, m, seen.blobs)
+
+    def lost(self, observation: Observation) -> PerceivedFrame:
+        if self.estimator is None:
+            self._register(None)
+            return PerceivedFrame(_NO_FIGURE, REGISTERING)
+        return PerceivedFrame(_NO_FIGURE, LOST)
+
+    def _register(self, markers: Markers | None) -> None:
+        """One more registration frame; after the last one, register on the complete ones."""
+        self._pending.append(markers)
+        if len(self._pending) == self.n_register:
+            good = [p for p in self._pending if p is not None and p.complete]
+            if not good:
+                raise BadInput("registration failed: no frame of the first "
+                               f"{self.n_register} shows all three markers")
+            self.estimator = self._make_estimator(self._camera, len(good)).register(good)
 
     def segment_lengths(self) -> tuple[float, float] | None:
         reg = None if self.estimator is None else self.estimator.registration_
@@ -186,7 +214,7 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES
     component, normalised; with one on each, along the great circle between them. A gap in a
     fast curve (a circle drawn in ten frames) follows the curve instead of cutting its chord.
     A filled frame keeps its markers and blobs and gets status ``interpolated``. Longer gaps,
-    gaps at either end and the registration frames stay as they are.
+    gaps at either end, the registration frames and frames a damaged log lost stay as they are.
     """
     if int(max_gap) != max_gap or max_gap < 0:
         raise BadInput(f"max_gap must be an integer >= 0, got {max_gap}")
@@ -194,11 +222,11 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES
     n = len(out)
     t = 0
     while t < n:
-        if out[t].has_figure or out[t].status == REGISTERING:
+        if out[t].has_figure or out[t].status in _NOT_BRIDGED:
             t += 1
             continue
         start = t
-        while t < n and not out[t].has_figure and out[t].status != REGISTERING:
+        while t < n and not out[t].has_figure and out[t].status not in _NOT_BRIDGED:
             t += 1
         end = t  # the first frame after the gap (or n)
         if start == 0 or end == n or end - start > max_gap or not out[start - 1].has_figure \
