@@ -87,7 +87,14 @@ def test_two_strokes_that_only_touch_are_a_cross(offset_m):
     second = np.array([apex - [offset_m, 0.0], [0.15, -0.1]])
     f = recognise_strokes(densify((first, second), 0.01))
     assert f.kind == "cross" and len(f.strokes) == 2
-    np.testing.assert_allclose(f.strokes[1][1], second[1], atol=0.01)
+    # the clean X: each stroke keeps its direction and length, and they cross at their middles
+    for clean, drawn in zip(f.strokes, (first, second), strict=True):
+        d_clean, d_drawn = clean[-1] - clean[0], drawn[1] - drawn[0]
+        assert np.dot(d_clean, d_drawn) / np.linalg.norm(d_clean) / np.linalg.norm(d_drawn) \
+            > np.cos(np.radians(3))
+        assert abs(np.linalg.norm(d_clean) - np.linalg.norm(d_drawn)) < 0.02
+    middles = [(s[0] + s[-1]) / 2 for s in f.strokes]
+    np.testing.assert_allclose(middles[0], middles[1], atol=1e-9)
     # a T: the second stroke drawn down from the middle of the first
     t = recognise_strokes(densify((np.array([[-0.15, 0.2], [0.15, 0.2]]),
                                    np.array([[0.0, 0.2], [0.0, -0.15]])), 0.01))

@@ -3,8 +3,9 @@
 The clean figure keeps what the demonstrator meant and drops how sloppily it came out: a line
 from its start to its end; an ellipse (the demonstrated width-to-height ratio and tilt) once
 round from where the demonstrator started and in their direction; a polygon through its corners
-in the order drawn, closed; a cross as its two strokes (the pen is lifted between them); a wave
-through its turning points. An unrecognised path is drawn as it was.
+in the order drawn, closed; a cross as its two strokes (the pen is lifted between them), each
+slid along its own line until the two cross at their middles (an X: people who meant one often
+draw its strokes meeting near an end, like a caret or a T); a wave through its turning points. An unrecognised path is drawn as it was.
 """
 
 from __future__ import annotations
@@ -40,12 +41,34 @@ def clean_strokes(geometry: Geometry) -> tuple[NDArray[np.float64], ...]:
         v = geometry.vertices_m
         return (np.concatenate([v, v[:1]]),)
     if isinstance(geometry, CrossFit):
-        return (np.array(geometry.first_m), np.array(geometry.second_m))
+        return crossing_at_middles(geometry.first_m, geometry.second_m)
     if isinstance(geometry, WaveFit):
         return (np.array(geometry.turns_m),)
     if isinstance(geometry, FreeFit):
         return (np.array(geometry.path_m),)
     raise TypeError(f"not a figure geometry: {type(geometry).__name__}")
+
+
+def crossing_at_middles(first: NDArray[np.float64], second: NDArray[np.float64]
+                        ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Two strokes (each (2, 2): start, end), each slid along its own line so that its middle
+    is where the two lines cross; direction, length and line kept. Parallel strokes (never a
+    recognised cross) are returned as they are.
+
+    >>> a, b = crossing_at_middles(np.array([[0.0, 0.0], [2.0, 0.0]]),
+    ...                            np.array([[0.0, 1.0], [0.0, -1.0]]))  # a T on its side
+    >>> a.tolist(), b.tolist()
+    ([[-1.0, 0.0], [1.0, 0.0]], [[0.0, 1.0], [0.0, -1.0]])
+    """
+    p1, d1 = first[0], first[1] - first[0]
+    p2, d2 = second[0], second[1] - second[0]
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) <= 1e-12 * max(float(np.dot(d1, d1) * np.dot(d2, d2)), 1e-300) ** 0.5:
+        return np.array(first, dtype=float), np.array(second, dtype=float)
+    r = p2 - p1
+    crossing = p1 + (r[0] * d2[1] - r[1] * d2[0]) / den * d1
+    return (np.asarray(first + (crossing - first.mean(axis=0)), dtype=float),
+            np.asarray(second + (crossing - second.mean(axis=0)), dtype=float))
 
 
 def ellipse_points(e: EllipseFit, n: int = CIRCLE_POINTS) -> NDArray[np.float64]:
