@@ -86,6 +86,23 @@ class _VideoOut:
         self.tmp.unlink(missing_ok=True)
 
 
+def _add_view(image: NDArray[np.uint8], vid: _VideoOut | None, png: Path,
+              paths: list[Path]) -> None:
+    """One view: a frame of the video when there is one, else the PNG ``png`` (listed)."""
+    if vid is not None:
+        vid.add(image)
+    else:
+        write_png(png, image)
+        paths.append(png)
+
+
+def _finish(vid: _VideoOut | None, paths: list[Path]) -> None:
+    """Move the video (if any) into place and list it."""
+    if vid is not None:
+        vid.finish()
+        paths.append(vid.path)
+
+
 def render(source: str | Path, plugin: str, out_dir: str | Path,
            options: Mapping[str, str] | None = None, at_s: float | None = None,
            every: int | None = None, video: bool = False, fps: float = 15.0) -> Rendered:
@@ -143,15 +160,8 @@ def render_result(source: str | Path, plugin: str, out_dir: str | Path,
             view_plugin.set_cursor(k)
             last = view_plugin.render()
             n_views += 1
-            if vid is not None:
-                vid.add(last.image)
-            else:
-                p = out / f"{plugin}_{k:06d}.png"
-                write_png(p, last.image)
-                paths.append(p)
-        if vid is not None:
-            vid.finish()
-            paths.append(vid.path)
+            _add_view(last.image, vid, out / f"{plugin}_{k:06d}.png", paths)
+        _finish(vid, paths)
     finally:
         if vid is not None:
             vid.discard()
@@ -206,12 +216,7 @@ def render_log(log_path: str | Path, plugin: str, out_dir: str | Path,
                         every is None and vid is not None):
                     last = host.render(plugin)
                     n_views += 1
-                    if vid is not None:
-                        vid.add(last.image)
-                    else:
-                        p = out / f"{plugin}_{frames_seen:06d}.png"
-                        write_png(p, last.image)
-                        paths.append(p)
+                    _add_view(last.image, vid, out / f"{plugin}_{frames_seen:06d}.png", paths)
             if n_messages == 0:
                 raise BadInput(f"{log_path}: the log has no messages for plugin {plugin!r} "
                                f"(topics {', '.join(host.topics)})")
@@ -221,9 +226,7 @@ def render_log(log_path: str | Path, plugin: str, out_dir: str | Path,
                 p = out / f"{plugin}.png"
                 write_png(p, last.image)
                 paths.append(p)
-            if vid is not None:
-                vid.finish()
-                paths.append(vid.path)
+            _finish(vid, paths)
         finally:
             if vid is not None:
                 vid.discard()
