@@ -30,6 +30,16 @@ def _pyplot() -> Any:
     return plt
 
 
+def _save(plt: Any, fig: Any, out: str | Path, dpi: int) -> Path:
+    """Lay ``fig`` out, write it to ``out`` (parent folders made) at ``dpi`` and close it."""
+    fig.tight_layout()
+    path = Path(out)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def _label(kind: str, direction: str | None) -> str:
     return kind if direction is None else f"{kind} {direction}"
 
@@ -58,12 +68,7 @@ def plot_confusion(rows: Sequence[ClipResult], out: str | Path, title: str | Non
     ax.set_ylabel("expected")
     correct = sum(r.correct for r in rows)
     ax.set_title(title or f"{correct}/{len(rows)} clips recognised")
-    fig.tight_layout()
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, dpi=110)
 
 
 def draw_reading(ax: Axes, path_m: NDArray[np.float64], reading: GestureReading,
@@ -96,12 +101,7 @@ def plot_reading(path_m: NDArray[np.float64], reading: GestureReading, out: str 
     fig, ax = plt.subplots(figsize=(4.5, 5))
     draw_reading(ax, path_m, reading, title)
     ax.legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, dpi=110)
 
 
 def plot_actions(rows: Sequence[ClipResult], out: str | Path, per_action: int = 2) -> Path:
@@ -121,9 +121,4 @@ def plot_actions(rows: Sequence[ClipResult], out: str | Path, per_action: int = 
             draw_reading(ax, r.path_m, r.reading,
                          f"{r.clip}: expected {_label(r.expected_kind, r.expected_direction)}")
     axes[0, 0].legend(fontsize=7, loc="lower right")
-    fig.tight_layout()
-    path = Path(out)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, out, dpi=80)
