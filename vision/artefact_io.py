@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vision.errors import BadInput
+from vision.files import read_regular, stat_path
 
 MAX_JSON_BYTES = 4 * 1024 * 1024
 MAX_JSON_DEPTH = 64
@@ -45,25 +46,10 @@ _READ_ERRORS = (zipfile.BadZipFile, zlib.error, OSError, EOFError, ValueError, K
 def read_limited(path: str | os.PathLike[str], what: str, max_bytes: int) -> bytes:
     """The bytes of a regular file of at most ``max_bytes`` (BadInput otherwise)."""
     p = Path(path)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise BadInput(f"{what} not found (no such file): {p}") from None
-    except OSError as exc:
-        raise BadInput(f"{p}: cannot read the {what} ({exc.strerror})") from None
+    st = stat_path(p, f"{what} not found (no such file): {p}", f"{p}: cannot read the {what}")
     if not stat.S_ISREG(st.st_mode):
         raise BadInput(f"{p} is not a regular file (a {what} is a .npz file)")
-    if st.st_size > max_bytes:
-        raise BadInput(f"{p}: {st.st_size} bytes is too large for a {what} "
-                       f"(limit {max_bytes})")
-    try:
-        with open(p, "rb") as fh:
-            data = fh.read(st.st_size + 1)  # read(n) allocates n bytes: the stat size
-    except OSError as exc:
-        raise BadInput(f"{p}: cannot read the {what} ({exc.strerror})") from None
-    if len(data) > st.st_size:
-        raise BadInput(f"{p}: the {what} grew while it was read")
-    return data
+    return read_regular(p, st, what, max_bytes)
 
 
 def load_npz(path: str | os.PathLike[str], what: str, *, max_file_bytes: int,

@@ -68,6 +68,7 @@ from pathlib import Path
 from typing import BinaryIO, Literal
 
 from vision.errors import BadInput
+from vision.files import stat_path
 
 Kind = Literal["file", "dir"]
 
@@ -111,12 +112,8 @@ def check_destination(path: str | os.PathLike[str], kind: Kind = "file", *,
         if not overwrite:
             raise BadInput(f"{p} exists; refusing to overwrite it")
     parent = p.parent
-    try:
-        pst = os.stat(parent)
-    except FileNotFoundError:
-        raise BadInput(f"{p}: the folder {parent} does not exist") from None
-    except OSError as exc:
-        raise BadInput(f"{p}: cannot reach the folder {parent} ({exc.strerror})") from None
+    pst = stat_path(parent, f"{p}: the folder {parent} does not exist",
+                    f"{p}: cannot reach the folder {parent}")
     if not stat.S_ISDIR(pst.st_mode):
         raise BadInput(f"{p}: {parent} is not a folder")
     return p

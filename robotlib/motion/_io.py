@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
 import stat
 from pathlib import Path
 
 from vision.errors import BadInput
+from vision.files import read_regular, stat_path
 
 UNIT_TO_M: dict[str, float] = {
     "m": 1.0,
@@ -40,27 +40,12 @@ def read_bytes(path: str | Path) -> bytes:
     A FIFO or device is refused before it is opened (reading one could block or never end).
     """
     p = Path(path)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        raise BadInput(f"{p}: no such file") from None
-    except OSError as exc:
-        raise BadInput(f"{p}: cannot read the motion file ({exc.strerror})") from None
+    st = stat_path(p, f"{p}: no such file", f"{p}: cannot read the motion file")
     if stat.S_ISDIR(st.st_mode):
         raise BadInput(f"{p}: is a directory, not a motion file")
     if not stat.S_ISREG(st.st_mode):
         raise BadInput(f"{p}: is not a regular file (a FIFO, device or socket)")
-    if st.st_size > MAX_FILE_BYTES:
-        raise BadInput(f"{p}: {st.st_size} bytes is too large for a motion file "
-                       f"(limit {MAX_FILE_BYTES})")
-    try:
-        with open(p, "rb") as fh:
-            data = fh.read(st.st_size + 1)  # read(n) allocates n bytes: the stat size
-    except OSError as exc:
-        raise BadInput(f"{p}: cannot read the motion file ({exc.strerror})") from None
-    if len(data) > st.st_size:
-        raise BadInput(f"{p}: the motion file grew while it was read")
-    return data
+    return read_regular(p, st, "motion file", MAX_FILE_BYTES)
 
 
 def check_samples(n_frames: int, n_points: int, source: str) -> None:
