@@ -25,12 +25,19 @@ from numba import njit
 from numpy.typing import NDArray
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _shifts(bits):  # pragma: no cover (compiled)
+    """The shift ``s = 8 - bits``, ``bits``, ``2 bits`` and the ``bits``-bit mask, as uint32.
+
+    Inlined into each kernel by numba (``inline="always"``): no call at run time.
+    """
+    return (np.uint32(8 - bits), np.uint32(bits), np.uint32(2 * bits),
+            np.uint32((1 << bits) - 1))
+
+
 @njit(cache=True, nogil=True)
 def _classify_full(words, lut, bits, out):  # pragma: no cover (compiled)
-    s = np.uint32(8 - bits)
-    b = np.uint32(bits)
-    b2 = np.uint32(2 * bits)
-    m = np.uint32((1 << bits) - 1)
+    s, b, b2, m = _shifts(bits)
     h, n = words.shape
     for y in range(h):
         wr = words[y]
@@ -115,10 +122,7 @@ def _label_window(words, lut, bits, x0, y0, x1, y1, c, touch_x0, touch_y0, touch
     of the row above that touch it (8-connected: overlapping or diagonal); union-find on the
     run labels; areas, boxes and moments summed per run in closed form (exact integers).
     """
-    s = np.uint32(8 - bits)
-    b = np.uint32(bits)
-    b2 = np.uint32(2 * bits)
-    m = np.uint32((1 << bits) - 1)
+    s, b, b2, m = _shifts(bits)
     ww = x1 - x0
     wh = y1 - y0
     max_runs = wh * (ww // 2 + 1)
@@ -238,10 +242,7 @@ def _label_window(words, lut, bits, x0, y0, x1, y1, c, touch_x0, touch_y0, touch
 @njit(cache=True, nogil=True)
 def _find_in_windows(words, lut, bits, windows, classes, scan_step, scan_row0, chroma_any,
                      hits, comps):  # pragma: no cover (compiled)
-    s = np.uint32(8 - bits)
-    b = np.uint32(bits)
-    b2 = np.uint32(2 * bits)
-    m = np.uint32((1 << bits) - 1)
+    s, b, b2, m = _shifts(bits)
     h, n = words.shape
     width = 2 * n
     n_win = windows.shape[0]
@@ -294,10 +295,7 @@ def chroma_any(lut: NDArray[np.uint8], bits: int, classes: NDArray[np.uint8]) ->
 @njit(cache=True, nogil=True)
 def _flood(words, lut, bits, hits, n_hits, classes, limits, stamp, mark, sizes
            ):  # pragma: no cover (compiled)
-    s = np.uint32(8 - bits)
-    b = np.uint32(bits)
-    b2 = np.uint32(2 * bits)
-    m = np.uint32((1 << bits) - 1)
+    s, b, b2, m = _shifts(bits)
     h, n = words.shape
     width = 2 * n
     for q in range(n_hits):
