@@ -39,8 +39,8 @@ from robotlib.pipeline.drawing import (
     compare,
     ink_figure,
     reference_drawing,
-    shape_error_or_none,
     robot_drawing,
+    shape_error_or_none,
     true_figure,
 )
 from robotlib.pipeline.execute import Execution, run_targets
