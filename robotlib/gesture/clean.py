@@ -5,7 +5,8 @@ from its start to its end; an ellipse (the demonstrated width-to-height ratio an
 round from where the demonstrator started and in their direction; a polygon through its corners
 in the order drawn, closed; a cross as its two strokes (the pen is lifted between them), each
 slid along its own line until the two cross at their middles (an X: people who meant one often
-draw its strokes meeting near an end, like a caret or a T); a wave through its turning points. An unrecognised path is drawn as it was.
+draw its strokes meeting near an end, like a caret or a T); a wave through its turning points.
+An unrecognised path is drawn as it was.
 """
 
 from __future__ import annotations
