@@ -10,7 +10,7 @@
 | 6 | stick figure -> joints (nets, closed form) | `inverse` |
 | 7 | moving average | `smooth` |
 | 8 | equally spaced targets | `targets` |
-| 6-8, path and figure levels | hand path -> drawing part -> figure -> strokes on the board | `goal` |
+| 6-8 (path, figure levels) | hand path -> drawing part -> figure -> board strokes | `goal` |
 | | where the pen reaches on the board, and the joints that put it there | `pen_reach` |
 | | strokes -> pen down, trace, up -> joint targets | `pen_plan` |
 | 9 | the controller drives a backend through them (the joints level's board: `board`) | `execute` |
