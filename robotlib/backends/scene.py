@@ -37,16 +37,15 @@ def _board(d: dict[str, list[float] | float]) -> BoardPose:
 
 
 def default_scene(robot: str | None = None, recording: bool = False) -> Scene:
-    """The scene of the data file; ``recording``: the variant for recorded motion (its board
-    stands beyond the arm's reach)."""
+    """The scene of the data file; ``recording``: the variant for recorded motion (its
+    ``[recording]`` table overrides ``[scene]``: the board beyond the arm's reach, an oblique
+    rear view)."""
     data = scenes.load("imitation")
-    d = data["scene"]
+    d = {**data["scene"], **data["recording"]} if recording else data["scene"]
     x, y = (float(v) for v in d["demonstrator_xy_m"])
     scene = Scene(robot=str(d["robot"]), demonstrator_xy_m=(x, y),
                   demo_board_xyz_m=_xyz(d["demo_board_xyz_m"]),
                   robot_board=_board(data["robot_board"]),
                   head_yaw_rad=float(d["head_yaw_rad"]), head_pitch_rad=float(d["head_pitch_rad"]),
                   floor_z_m=float(d["floor_z_m"]), wall_x_m=float(d["wall_x_m"]))
-    if recording:
-        scene = replace(scene, demo_board_xyz_m=_xyz(data["recording"]["demo_board_xyz_m"]))
     return scene if robot is None else replace(scene, robot=robot)
