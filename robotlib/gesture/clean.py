@@ -64,7 +64,7 @@ def crossing_at_middles(first: NDArray[np.float64], second: NDArray[np.float64]
     p1, d1 = first[0], first[1] - first[0]
     p2, d2 = second[0], second[1] - second[0]
     den = d1[0] * d2[1] - d1[1] * d2[0]
-    if abs(den) <= 1e-12 * max(float(np.dot(d1, d1) * np.dot(d2, d2)), 1e-300) ** 0.5:
+    if abs(den) <= 1e-12 * np.linalg.norm(d1) * np.linalg.norm(d2):
         return np.array(first, dtype=float), np.array(second, dtype=float)
     r = p2 - p1
     crossing = p1 + (r[0] * d2[1] - r[1] * d2[0]) / den * d1

@@ -113,15 +113,14 @@ def observe_log(path: Path, config: ImitationConfig) -> LoggedDemonstration:
     # a damaged log can lose chunks in the middle: their frames are replayed as lost (no
     # frame, no truth), in their place, so that the frames after them keep their times
     n = max(frames) + 1
-    known = [i for i in range(n) if i in frames]
     phases = _fill_phases([phase.get(i, "") if i in frames else None for i in range(n)])
     n_reg = sum(p == REGISTRATION for p in phases) or 10
     drawing = np.array([p == DEMONSTRATION for p in phases]) if any(phases) else \
         np.arange(n) >= n_reg
     performed = drawing | np.array([p == PERFORMING for p in phases])
     # the truth of every frame kept with its frame (a frame's truth can sit in the next chunk)
-    truthful = [i for i in known if i in truth_s and i in truth_q]
-    has_truth = bool(truthful)
+    truthful = [i for i in sorted(frames) if i in truth_s and i in truth_q]
+    has_truth, with_truth = bool(truthful), set(truthful)
     stick = np.full((n, 4), np.nan)
     demo_q = np.full((n, 4), np.nan)
     wrist = np.full((n, 3), np.nan)
@@ -143,7 +142,7 @@ def observe_log(path: Path, config: ImitationConfig) -> LoggedDemonstration:
             obs.append(Observation(i, phases[i], lost=True))
             continue
         cf = frames[i]
-        truth = GroundTruth(demo_q[i], stick[i]) if i in truth_s and i in truth_q else None
+        truth = GroundTruth(demo_q[i], stick[i]) if i in with_truth else None
         obs.append(Observation(i, phases[i],
                                YUV422Frame.from_bytes(cf.data, cf.width_px, cf.height_px),
                                cf.camera.to_camera(), truth, cf.camera))

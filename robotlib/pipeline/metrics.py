@@ -136,7 +136,8 @@ class Timing:
     """Per-stage cost: milliseconds per frame, or seconds for a whole stage."""
 
     render_ms_per_frame: float
-    perception_ms_per_frame: float  # the mean over every frame, registration included
+    perception_ms_per_frame: float  # the mean over every frame perceived, registration
+    # included (not over frames a damaged log lost)
     inverse_ms_per_frame: float
     postprocess_ms: float
     execution_s: float
