@@ -18,7 +18,7 @@ Pixel convention as in `vision.camera`: the centre of pixel (column i, row j) is
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -95,6 +95,18 @@ def ellipse_from_moments(m00: float, m10: float, m01: float, mu20: float, mu11: 
         orient -= np.pi
     # math.sqrt rounds exactly as np.sqrt does (IEEE), for a fraction of the call's cost
     return float(u), float(v), float(orient), 4.0 * math.sqrt(l1), 4.0 * math.sqrt(l2), int(area)
+
+
+def blob_of_component(row: Sequence[int], colour: int) -> Blob:
+    """A component of `vision.lookup` (a row of ``find_in_windows`` or ``label_frame``: window,
+    area, bounding box, raw moments about its corner) as a blob, with the numbers
+    `component_blobs` gives for the same component (the same moments, the same arithmetic)."""
+    _, n, u0, v0, w, h, m10, m01, m20, m11, m02, _ = row
+    mu20, mu11, mu02 = central_moments(float(n), float(m10), float(m01), float(m20),
+                                       float(m11), float(m02))
+    u, v, orient, major, minor, area = ellipse_from_moments(float(n), float(m10), float(m01),
+                                                            mu20, mu11, mu02)
+    return Blob(colour, (u + u0, v + v0), area, orient, major, minor, (u0, v0, w, h))
 
 
 def component_blobs(labels: NDArray, stats: NDArray, n: int, colour: int,

@@ -25,18 +25,17 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 
-def angle_deg(a: Sequence[float] | NDArray[np.float64], b: Sequence[float] | NDArray[np.float64]
-              ) -> float:
-    """Angle between two 3-vectors in degrees (atan2 form; scalar fast path)."""
-    a0, a1, a2 = a.tolist() if isinstance(a, np.ndarray) else a
-    b0, b1, b2 = b.tolist() if isinstance(b, np.ndarray) else b
-    cx = a1 * b2 - a2 * b1
-    cy = a2 * b0 - a0 * b2
-    cz = a0 * b1 - a1 * b0
-    dot = a0 * b0 + a1 * b1 + a2 * b2
+@njit(cache=True, nogil=True)
+def angle_deg(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:  # pragma: no cover
+    """Angle between two 3-vectors in degrees (atan2 form, accurate near 0 and 180)."""
+    cx = a[1] * b[2] - a[2] * b[1]
+    cy = a[2] * b[0] - a[0] * b[2]
+    cz = a[0] * b[1] - a[1] * b[0]
+    dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
     return math.degrees(math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), dot))
 
 
@@ -58,10 +57,49 @@ class AreaCue:
     log_area_sd: float
 
 
+@njit(cache=True, nogil=True)
+def branch_step(p_near: float, p_far: float, near: NDArray[np.float64],
+                far: NDArray[np.float64], t_near: float, t_far: float, area_px: float,
+                area_reg_px: float, range_reg: float, log_area_sd: float,
+                predicted: NDArray[np.float64], switch_scale_deg: float, area_weight: float,
+                motion_scale_deg: float) -> tuple[float, float]:  # pragma: no cover (compiled)
+    """One step of the filter, compiled (the perspective method calls it every frame):
+    P(near), P(far) before -> after this frame's evidence. ``near``/``far`` are the segment's
+    unit directions on the two roots, ``t_near``/``t_far`` their ranges (ray parameters),
+    ``area_px`` the far-end marker's blob area; the rest is `AreaCue` and `BranchModel`."""
+    sep = angle_deg(near, far)
+    p_sw = min(0.5, 0.5 * math.exp(-0.5 * (sep / switch_scale_deg) ** 2) + 1e-4)
+    keep = 1.0 - p_sw
+    p0 = p_near * keep + p_far * p_sw
+    p1 = p_far * keep + p_near * p_sw
+    l0 = 0.0
+    l1 = 0.0
+    if area_weight > 0:
+        # predicted ln(area) on each branch: area ~ 1 / range^2 (rays are unit: t = range)
+        la_reg = math.log(area_reg_px)
+        la_obs = math.log(max(area_px, 1e-9))
+        d0 = (la_obs - (la_reg + 2.0 * math.log(range_reg / t_near))) / log_area_sd
+        d1 = (la_obs - (la_reg + 2.0 * math.log(range_reg / t_far))) / log_area_sd
+        l0 += -0.5 * area_weight * (d0 * d0)
+        l1 += -0.5 * area_weight * (d1 * d1)
+    e0 = angle_deg(near, predicted) / motion_scale_deg
+    e1 = angle_deg(far, predicted) / motion_scale_deg
+    l0 += -0.5 * (e0 * e0)
+    l1 += -0.5 * (e1 * e1)
+    top = max(l0, l1)
+    q0 = p0 * math.exp(l0 - top)
+    q1 = p1 * math.exp(l1 - top)
+    total = q0 + q1
+    q0 = max(q0 / total, 1e-12)
+    q1 = max(q1 / total, 1e-12)
+    total = q0 + q1
+    return q0 / total, q1 / total
+
+
 def branch_posterior(prior: NDArray[np.float64] | None, candidates: Sequence[NDArray[np.float64]],
                      ranges: Sequence[float], area_px: float, cue: AreaCue,
                      predicted: NDArray[np.float64], model: BranchModel) -> NDArray[np.float64]:
-    """One step of the filter: P(near), P(far) after this frame's evidence.
+    """One step of the filter: P(near), P(far) after this frame's evidence (`branch_step`).
 
     Parameters
     ----------
@@ -72,33 +110,10 @@ def branch_posterior(prior: NDArray[np.float64] | None, candidates: Sequence[NDA
     cue : the marker's registered area, range and ln(area) spread.
     predicted : the direction extrapolated from the last two frames (3,).
     """
-    # Scalar arithmetic in plain floats: the same IEEE operations, in the same order, as the
-    # arrays of two it replaces; the logarithms and exponentials stay NumPy's (its own vector
-    # routines, which do not always round as libm's do).
-    p0, p1 = (0.5, 0.5) if prior is None else prior.tolist()
-    sep = angle_deg(candidates[0], candidates[1])
-    p_sw = min(0.5, 0.5 * np.exp(-0.5 * (sep / model.switch_scale_deg) ** 2) + 1e-4)
-    keep = 1 - p_sw
-    p0, p1 = p0 * keep + p1 * p_sw, p1 * keep + p0 * p_sw
-    l0 = l1 = 0.0
-    if model.area_weight > 0:
-        # predicted ln(area) on each branch: area ~ 1 / range^2 (rays are unit: t = range)
-        la_reg = np.log(cue.area_reg_px)
-        la_range = np.log(np.array([cue.range_reg / ranges[0], cue.range_reg / ranges[1]]))
-        la_obs = np.log(max(area_px, 1e-9))
-        w = -0.5 * model.area_weight
-        d0 = float((la_obs - (la_reg + 2.0 * la_range[0])) / cue.log_area_sd)
-        d1 = float((la_obs - (la_reg + 2.0 * la_range[1])) / cue.log_area_sd)
-        l0 += w * (d0 * d0)
-        l1 += w * (d1 * d1)
-    e0 = angle_deg(candidates[0], predicted) / model.motion_scale_deg
-    e1 = angle_deg(candidates[1], predicted) / model.motion_scale_deg
-    l0 += -0.5 * (e0 * e0)
-    l1 += -0.5 * (e1 * e1)
-    top = max(l0, l1)
-    x0, x1 = np.exp(np.array([l0 - top, l1 - top])).tolist()
-    q0, q1 = p0 * x0, p1 * x1
-    total = q0 + q1
-    q0, q1 = max(q0 / total, 1e-12), max(q1 / total, 1e-12)
-    total = q0 + q1
-    return np.array([q0 / total, q1 / total])
+    p0, p1 = (0.5, 0.5) if prior is None else (float(prior[0]), float(prior[1]))
+    near, far = (np.asarray(c, dtype=float) for c in candidates)
+    q = branch_step(p0, p1, near, far, float(ranges[0]), float(ranges[1]), float(area_px),
+                    cue.area_reg_px, cue.range_reg, cue.log_area_sd,
+                    np.asarray(predicted, dtype=float), model.switch_scale_deg,
+                    model.area_weight, model.motion_scale_deg)
+    return np.array(q)

@@ -114,22 +114,26 @@ def _root(parent, a):  # pragma: no cover (compiled)
 
 
 @njit(cache=True, nogil=True)
-def _label_window(words, lut, bits, x0, y0, x1, y1, c, touch_x0, touch_y0, touch_x1, touch_y1,
-                  k, comps, n_comps):  # pragma: no cover (compiled)
-    """8-connected components of class c in one window, appended to comps from n_comps on.
+def _label_window(words, lut, bits, x0, y0, x1, y1, code, touch_x0, touch_y0, touch_x1,
+                  touch_y1, k0, comps, n_comps):  # pragma: no cover (compiled)
+    """8-connected components of the classes ``c`` with ``code[c] > 0`` in one window, each
+    class on its own, appended to comps from n_comps on with ``k0 + code[c] - 1`` in their
+    first column.
 
-    Run-based: each row is classified, cut into runs of class c, and each run joins the runs
-    of the row above that touch it (8-connected: overlapping or diagonal); union-find on the
-    run labels; areas, boxes and moments summed per run in closed form (exact integers).
+    Run-based: each row is classified, cut into runs of one class, and each run joins the runs
+    of the same class in the row above that touch it (8-connected: overlapping or diagonal);
+    union-find on the run labels; areas, boxes and moments summed per run in closed form
+    (exact integers). A row without any of the classes is not scanned for runs.
     """
     s, b, b2, m = _shifts(bits)
     ww = x1 - x0
     wh = y1 - y0
-    max_runs = wh * (ww // 2 + 1)
+    max_runs = wh * (ww // 2 + 1) if code.max() <= 1 else wh * ww  # one class: gaps between
     run_y = np.empty(max_runs, dtype=np.int64)
     run_a = np.empty(max_runs, dtype=np.int64)
     run_b = np.empty(max_runs, dtype=np.int64)
     run_lab = np.empty(max_runs, dtype=np.int64)
+    run_c = np.empty(max_runs, dtype=np.uint8)
     parent = np.empty(max_runs + 1, dtype=np.int64)
     row = np.empty(ww + 1, dtype=np.uint8)
     row[ww] = 0  # a sentinel: every run ends inside the row buffer
@@ -140,24 +144,29 @@ def _label_window(words, lut, bits, x0, y0, x1, y1, c, touch_x0, touch_y0, touch
     i0 = x0 >> 1
     for y in range(wh):
         wr = words[y0 + y]
+        seen = np.uint8(0)
         for i in range(ww >> 1):
             w = wr[i0 + i]
             chroma = (((w >> (np.uint32(8) + s)) & m) << b) | (w >> (np.uint32(24) + s))
-            row[2 * i] = lut[(((w >> s) & m) << b2) | chroma] == c
-            row[2 * i + 1] = lut[(((w >> (np.uint32(16) + s)) & m) << b2) | chroma] == c
+            c0 = code[lut[(((w >> s) & m) << b2) | chroma]]
+            c1 = code[lut[(((w >> (np.uint32(16) + s)) & m) << b2) | chroma]]
+            row[2 * i] = c0
+            row[2 * i + 1] = c1
+            seen |= c0 | c1
         cur0 = n_runs
-        x = 0
+        x = 0 if seen else ww
         while x < ww:
-            if not row[x]:
+            v = row[x]
+            if not v:
                 x += 1
                 continue
             a = x
-            while row[x]:
+            while row[x] == v:
                 x += 1
             e = x - 1
             lbl = 0
             for j in range(prev0, prev1):  # the runs of the row above touching [a - 1, e + 1]
-                if run_b[j] >= a - 1 and run_a[j] <= e + 1:
+                if run_c[j] == v and run_b[j] >= a - 1 and run_a[j] <= e + 1:
                     r = _root(parent, run_lab[j])
                     if lbl == 0:
                         lbl = r
@@ -174,6 +183,7 @@ def _label_window(words, lut, bits, x0, y0, x1, y1, c, touch_x0, touch_y0, touch
             run_a[n_runs] = a
             run_b[n_runs] = e
             run_lab[n_runs] = lbl
+            run_c[n_runs] = v
             n_runs += 1
         prev0 = cur0
         prev1 = n_runs
@@ -195,7 +205,7 @@ def _label_window(words, lut, bits, x0, y0, x1, y1, c, touch_x0, touch_y0, touch
             q = n_comps
             ident[r] = q
             out = comps[q - 1]
-            out[0] = k
+            out[0] = k0 + run_c[j] - 1
             out[1] = 0
             out[2] = a
             out[3] = y
@@ -248,10 +258,13 @@ def _find_in_windows(words, lut, bits, windows, classes, scan_step, scan_row0, c
     n_win = windows.shape[0]
     # 1. the components of each window's class in the window
     n_comps = 0
+    code = np.zeros(256, dtype=np.uint8)
     for k in range(n_win):
         x0, y0, x1, y1 = windows[k, 0], windows[k, 1], windows[k, 2], windows[k, 3]
-        n_comps = _label_window(words, lut, bits, x0, y0, x1, y1, classes[k], x0 > 0, y0 > 0,
+        code[classes[k]] = 1
+        n_comps = _label_window(words, lut, bits, x0, y0, x1, y1, code, x0 > 0, y0 > 0,
                                 x1 < width, y1 < h, k, comps, n_comps)
+        code[classes[k]] = 0
         if n_comps < 0:
             return -1, 0
     # 2. the guard: on every scan_step-th row, the pixels of a window's class outside it
@@ -283,6 +296,25 @@ def _find_in_windows(words, lut, bits, windows, classes, scan_step, scan_row0, c
                             hits[n_hits, 2] = k
                         n_hits += 1
     return n_comps, n_hits
+
+
+@njit(cache=True, nogil=True)
+def _label_frame(words, lut, bits, classes, comps):  # pragma: no cover (compiled)
+    code = np.zeros(256, dtype=np.uint8)
+    for k in range(classes.shape[0]):
+        code[classes[k]] = k + 1
+    h, n = words.shape
+    return _label_window(words, lut, bits, 0, 0, 2 * n, h, code, False, False, False, False, 0,
+                         comps, 0)
+
+
+def label_frame(data: NDArray[np.uint8], lut: NDArray[np.uint8], bits: int,
+                classes: NDArray[np.uint8], comps: NDArray[np.int64]) -> int:
+    """The 8-connected components of each of ``classes`` (distinct) over the whole frame, in
+    one pass: each pixel is looked up once. ``comps`` (N, 12) int64 is filled as by
+    `find_in_windows`, with the index into ``classes`` as the component's window; returns how
+    many there are, or -1 if there were more than N."""
+    return int(_label_frame(frame_words(data), lut, bits, classes, comps))
 
 
 def chroma_any(lut: NDArray[np.uint8], bits: int, classes: NDArray[np.uint8]) -> NDArray[np.bool_]:

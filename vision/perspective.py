@@ -16,12 +16,14 @@ the frame is flagged ``ray_missed``, and the branch belief is reset to 50/50.
 from __future__ import annotations
 
 import math
+from dataclasses import astuple
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from vision.camera import Camera
-from vision.depth_branch import AreaCue, BranchModel, branch_posterior
+from vision.depth_branch import BranchModel, branch_step
 from vision.errors import BadInput
 from vision.estimate import (
     FLAG_RAY_MISSED,
@@ -29,12 +31,146 @@ from vision.estimate import (
     StickFigureEstimator,
     float2,
     float3,
-    unit,
 )
 
+# The per-frame step's packed inputs (one float array each: a compiled call's arguments cost
+# time, so the step gets few): the camera, the registration with the filter's parameters, and
+# the filter's state, which the step updates in place.
+# camera: fx, fy, cx, cy (0-3), the rotation's rows (4-12), the optical centre (13-15);
+# registration: l1, l2 (0-1), plane offset (2), by joint the blob area (3-5), the range (6-8)
+#   and the ln(area) spread (9-11), then the `BranchModel` (12-14);
+# state: per segment whether its branch is known, P(near), P(far) (0-5), the last two frames'
+#   directions (6-17, (2, 2, 3)), how many of those are known (18).
+REG_AREA, REG_RANGE, REG_SD, REG_MODEL = 3, 6, 9, 12
+ST_HISTORY, ST_N_HISTORY = 6, 18
 
-def _cross_l(a: list[float], b: list[float]) -> list[float]:
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+#: `_frame_step` results besides the directions.
+STEP_OK, STEP_RAY_MISSED, STEP_BEHIND, STEP_COINCIDE = 0, 1, 2, 3
+
+
+@njit(cache=True, nogil=True)
+def _unit_into(v: NDArray[np.float64], out: NDArray[np.float64]) -> bool:  # pragma: no cover
+    """out = v / |v|; False where v has no direction."""
+    n = math.sqrt((v[0] * v[0] + v[1] * v[1]) + v[2] * v[2])
+    if not math.isfinite(n) or n == 0:
+        return False
+    for i in range(3):
+        out[i] = v[i] / n
+    return True
+
+
+@njit(cache=True, nogil=True)
+def _predicted(hist: NDArray[np.float64], n_hist: int) -> NDArray[np.float64]:  # pragma: no cover
+    """The directions (2, 3) extrapolated from the last two frames' (constant angular
+    velocity): each segment's last direction turned on by the angle between the two."""
+    if n_hist < 2:
+        return hist[n_hist - 1].copy()
+    out = np.empty((2, 3))
+    for seg in range(2):
+        a, b = hist[0, seg], hist[1, seg]
+        axis = np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                         a[0] * b[1] - a[1] * b[0]])
+        s = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+        if s < 1e-12:
+            out[seg] = b
+            continue
+        k = axis / s
+        ang = math.atan2(s, a[0] * b[0] + a[1] * b[1] + a[2] * b[2])
+        kb = k[0] * b[0] + k[1] * b[1] + k[2] * b[2]
+        kxb = (k[1] * b[2] - k[2] * b[1], k[2] * b[0] - k[0] * b[2], k[0] * b[1] - k[1] * b[0])
+        cos, sin = math.cos(ang), math.sin(ang)
+        for i in range(3):
+            out[seg, i] = b[i] * cos + kxb[i] * sin + k[i] * kb * (1 - cos)
+    return out
+
+
+@njit(cache=True, nogil=True)
+def _frame_step(pix: NDArray[np.float64], areas: NDArray[np.float64], cam: NDArray[np.float64],
+                reg: NDArray[np.float64], state: NDArray[np.float64],
+                dirs: NDArray[np.float64]) -> int:  # pragma: no cover (compiled)
+    """One frame of the method (the module doc), compiled: centres (3, 2) and blob areas (3,)
+    -> unit directions written to ``dirs`` (2, 3); ``state`` updated; a ``STEP_*`` code."""
+    fx, fy, cx, cy = cam[0], cam[1], cam[2], cam[3]
+    rot = cam[4:13].reshape(3, 3)
+    c = cam[13:16]
+    rays = np.empty((3, 3))
+    for j in range(3):
+        dc0 = (pix[j, 0] - cx) / fx
+        dc1 = (pix[j, 1] - cy) / fy
+        ray = rays[j]
+        for i in range(3):
+            ray[i] = rot[i, 0] * dc0 + rot[i, 1] * dc1 + rot[i, 2]
+        n = math.sqrt((ray[0] * ray[0] + ray[1] * ray[1]) + ray[2] * ray[2])
+        for i in range(3):
+            ray[i] /= n
+    if rays[0, 0] <= 1e-9:
+        return STEP_BEHIND
+    branch = state[0:6].reshape(2, 3)
+    hist = state[ST_HISTORY:ST_N_HISTORY].reshape(2, 2, 3)
+    n_hist = int(state[ST_N_HISTORY])
+    pred = _predicted(hist, n_hist)
+    points = np.empty((3, 3))
+    f = reg[2] / rays[0, 0]
+    for i in range(3):
+        points[0, i] = c[i] + rays[0, i] * f
+    missed = False
+    cand = np.empty((2, 3))
+    for seg in range(2):
+        parent = points[seg]
+        ray = rays[seg + 1]
+        o = c - parent
+        b = ray[0] * o[0] + ray[1] * o[1] + ray[2] * o[2]
+        cc = (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]) - reg[seg] ** 2
+        disc = b * b - cc
+        n_roots = 1
+        if disc < 0:
+            missed = True
+            t = -b
+        else:
+            root = math.sqrt(disc)
+            t_near, t_far = -b - root, -b + root
+            if t_near > 0:  # both roots in front of the camera
+                n_roots = 2
+            t = t_far if t_far > 0 else max(t_far, 1e-9)
+        if n_roots == 2:
+            if not (_unit_into(c + t_near * ray - parent, cand[0])
+                    and _unit_into(c + t_far * ray - parent, cand[1])):
+                return STEP_COINCIDE
+            j = seg + 1
+            p_near, p_far = (branch[seg, 1], branch[seg, 2]) if branch[seg, 0] else (0.5, 0.5)
+            q_near, q_far = branch_step(p_near, p_far, cand[0], cand[1], t_near, t_far,
+                                        areas[j], reg[REG_AREA + j], reg[REG_RANGE + j],
+                                        reg[REG_SD + j], pred[seg], reg[REG_MODEL],
+                                        reg[REG_MODEL + 1], reg[REG_MODEL + 2])
+            branch[seg, 0], branch[seg, 1], branch[seg, 2] = 1.0, q_near, q_far
+            t = t_near if q_near >= q_far else t_far
+        else:  # one root: no evidence of the branch (after a miss, none at all)
+            branch[seg, 0], branch[seg, 1], branch[seg, 2] = (
+                (0.0, 0.5, 0.5) if missed else (1.0, 0.5, 0.5))
+        for i in range(3):
+            points[seg + 1, i] = c[i] + t * ray[i]
+    for seg in range(2):
+        if not _unit_into(points[seg + 1] - points[seg], dirs[seg]):
+            return STEP_COINCIDE
+    if n_hist == 2:
+        hist[0] = hist[1]
+    hist[min(n_hist, 1)] = dirs
+    state[ST_N_HISTORY] = min(n_hist + 1, 2)
+    return STEP_RAY_MISSED if missed else STEP_OK
+
+
+def warm_up() -> None:
+    """Compile `_frame_step` (or load it from numba's cache, some milliseconds) now, so that
+    the first frame after registration does not pay for it: one step on a camera at the origin
+    looking along +x, the arm stretched out to the right."""
+    cam = Camera.looking_forward(8, 8, 60.0, 60.0)
+    est = PerspectiveEstimator(cam, n_register=1)
+    est._reg = np.array([0.5, 0.5, 1.0, 4.0, 4.0, 4.0, 1.0, 1.1, 1.2, 0.1, 0.1, 0.1,
+                         *astuple(est.branch_model)])
+    est._state[ST_HISTORY:ST_HISTORY + 6] = [0.0, -1.0, 0.0, 0.0, -1.0, 0.0]
+    est._state[ST_N_HISTORY] = 1
+    _frame_step(np.array([[3.5, 3.5], [1.5, 3.5], [0.5, 3.5]]), np.full(3, 4.0), est._cam,
+                est._reg, est._state, np.empty((2, 3)))
 
 
 class PerspectiveEstimator(StickFigureEstimator):
@@ -60,8 +196,10 @@ class PerspectiveEstimator(StickFigureEstimator):
         self.camera = camera
         self.branch_model = BranchModel(float(switch_scale_deg), float(area_weight),
                                         float(motion_scale_deg))
-        self._branch_p: list[NDArray[np.float64] | None] = [None, None]  # P(near), P(far)
-        self._history: list[NDArray[np.float64]] = []  # last two (2, 3) directions
+        self._cam = np.array([camera.fx_px, camera.fy_px, camera.cx_px, camera.cy_px,
+                              *camera.rotation.ravel(), *camera.position_m])
+        self._reg = np.zeros(15)  # the registration, packed (`reset`)
+        self._state = np.zeros(19)  # the filter's state, packed (`reset`)
 
     def _plane_points(self, pix: NDArray[np.float64], offset: float) -> NDArray[np.float64]:
         cam = self.camera
@@ -80,76 +218,22 @@ class PerspectiveEstimator(StickFigureEstimator):
         return length, offset, ranges, seg.mean(axis=0)
 
     def reset(self) -> None:
-        if self.registration_ is not None:
-            self._history = [np.array(self.registration_.directions)]
-            self._branch_p = [None, None]
-
-    def _predicted(self) -> NDArray[np.float64]:
-        """The directions extrapolated from the last two frames (constant angular velocity)."""
-        if len(self._history) < 2:
-            return self._history[-1]
-        prev2, prev = self._history
-        out: list = []
-        for a, b in zip(prev2, prev, strict=True):  # rotate b away from a by the angle a->b
-            bl = b.tolist()
-            axis = np.array(_cross_l(a.tolist(), bl))
-            s = math.sqrt(float(axis @ axis))
-            if s < 1e-12:
-                out.append(b)
-                continue
-            k = axis / s
-            ang = math.atan2(s, float(a @ b))
-            kl = k.tolist()
-            kb = float(k @ b)
-            kxb = _cross_l(kl, bl)
-            cos, sin = math.cos(ang), math.sin(ang)
-            out.append([bl[i] * cos + kxb[i] * sin + kl[i] * kb * (1 - cos) for i in range(3)])
-        return np.array(out)
+        reg = self.registration_
+        if reg is not None:
+            m = self.branch_model
+            self._reg = np.array([*reg.length, reg.plane_offset, *reg.area_reg_px,
+                                  *reg.range_reg, *reg.log_area_sd, m.switch_scale_deg,
+                                  m.area_weight, m.motion_scale_deg])
+            self._state = np.zeros(19)  # no branch known; the registration's directions
+            self._state[ST_HISTORY:ST_HISTORY + 6] = np.ravel(reg.directions)
+            self._state[ST_N_HISTORY] = 1
 
     def _directions(self, pix: NDArray[np.float64], areas: NDArray[np.float64],
                     reg: Registration) -> tuple[NDArray[np.float64], str | None]:
-        # Element-wise arithmetic in plain floats (the same IEEE operations as on the arrays);
-        # the dot products stay NumPy's (BLAS, which fuses multiply-adds) on the same vectors.
-        cam = self.camera
-        rays = cam.ray(pix)
-        if rays[0, 0] <= 1e-9:
+        dirs = np.empty((2, 3))
+        code = _frame_step(pix, areas, self._cam, self._reg, self._state, dirs)
+        if code == STEP_BEHIND:
             raise BadInput("the shoulder's ray does not point forward (+x of V)")
-        c = cam.position_m.tolist()
-        rl = rays.tolist()
-        f = reg.plane_offset / rl[0][0]
-        shoulder = [c[i] + rl[0][i] * f for i in range(3)]
-        pred = self._predicted()
-        points = [shoulder]
-        missed = False
-        for seg in range(2):
-            parent = points[-1]
-            ray = rl[seg + 1]
-            o = np.array([c[i] - parent[i] for i in range(3)])
-            b = float(rays[seg + 1] @ o)
-            cc = float(o @ o) - reg.length[seg] ** 2
-            disc = b * b - cc
-            if disc < 0:
-                missed = True
-                ts = [-b]
-            else:
-                root = math.sqrt(disc)
-                ts = [t for t in (-b - root, -b + root) if t > 0] or [max(-b + root, 1e-9)]
-                # ts: [near, far] when both roots lie in front of the camera
-            if len(ts) == 1:
-                points.append([c[i] + ts[0] * ray[i] for i in range(3)])
-                self._branch_p[seg] = None if missed else np.array([0.5, 0.5])
-                continue
-            j = seg + 1
-            cand = [unit(np.array([c[i] + t * ray[i] - parent[i] for i in range(3)]))
-                    for t in ts]
-            cue = AreaCue(reg.area_reg_px[j], reg.range_reg[j], reg.log_area_sd[j])
-            post = branch_posterior(self._branch_p[seg], cand, ts, float(areas[j]), cue,
-                                    pred[seg], self.branch_model)
-            self._branch_p[seg] = post
-            t = ts[int(np.argmax(post))]
-            points.append([c[i] + t * ray[i] for i in range(3)])
-        p0, p1, p2 = points
-        dirs = np.array([unit(np.array([p1[i] - p0[i] for i in range(3)])),
-                         unit(np.array([p2[i] - p1[i] for i in range(3)]))])
-        self._history = (self._history + [dirs])[-2:]
-        return dirs, FLAG_RAY_MISSED if missed else None
+        if code == STEP_COINCIDE:
+            raise BadInput("two markers coincide: a segment has no direction")
+        return dirs, FLAG_RAY_MISSED if code == STEP_RAY_MISSED else None

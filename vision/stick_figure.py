@@ -49,15 +49,16 @@ def direction_to_rq(d: ArrayLike) -> NDArray[np.float64]:
     return np.stack([r, q], axis=-1)
 
 
-def _segment_rq(d: ArrayLike) -> tuple[float, float]:
+def _segment_rq(d: NDArray[np.float64]) -> tuple[float, float]:
     """`direction_to_rq` of one direction (3,), in plain floats: the same operations (the norm
-    summed in the same order, NumPy's arctan2 and arcsin), the same numbers, fewer calls."""
-    x, y, z = (float(v) for v in np.asarray(d, dtype=float).reshape(3))
+    summed in the same order) with the C library's atan2 and asin, in a fraction of the
+    calls (within an ulp of NumPy's)."""
+    x, y, z = (float(v) for v in np.asarray(d, dtype=float).reshape(3).tolist())
     n = math.sqrt((x * x + y * y) + z * z)
     if n == 0 or not math.isfinite(x + y + z):
         raise ValueError("a stick-figure segment needs a finite, non-zero direction")
     x, y, z = x / n, y / n, z / n
-    return float(np.arctan2(z, -y)), float(np.arcsin(min(max(x, -1.0), 1.0)))
+    return math.atan2(z, -y), math.asin(min(max(x, -1.0), 1.0))
 
 
 def rq_to_direction(rq: ArrayLike) -> NDArray[np.float64]:
@@ -123,7 +124,8 @@ class StickFigure:
 
     @classmethod
     def from_directions(cls, upper: ArrayLike, lower: ArrayLike) -> StickFigure:
-        return cls(*_segment_rq(upper), *_segment_rq(lower))
+        return cls(*_segment_rq(np.asarray(upper, dtype=float)),
+                   *_segment_rq(np.asarray(lower, dtype=float)))
 
     def as_array(self) -> NDArray[np.float64]:
         return np.array([self.r1, self.q1, self.r2, self.q2])

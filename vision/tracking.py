@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.blobs import Blob, central_moments, ellipse_from_moments
+from vision.blobs import Blob, blob_of_component
 from vision.lookup import (
     COMP_AREA,
     COMP_TOUCHES,
@@ -136,17 +136,6 @@ class Tracked:
     windows: tuple[tuple[int, int, int, int], ...] = ()  # (x0, y0, x1, y1) per joint
 
 
-def _blob(row: Sequence[int], colour: int) -> Blob:
-    """A component of `vision.lookup.find_in_windows` as a blob, with the numbers
-    `vision.blobs.find_blobs` gives for it (the same moments, the same arithmetic)."""
-    _, n, u0, v0, w, h, m10, m01, m20, m11, m02, _ = row
-    mu20, mu11, mu02 = central_moments(float(n), float(m10), float(m01), float(m20),
-                                       float(m11), float(m02))
-    u, v, orient, major, minor, area = ellipse_from_moments(float(n), float(m10), float(m01),
-                                                            mu20, mu11, mu02)
-    return Blob(colour, (u + u0, v + v0), area, orient, major, minor, (u0, v0, w, h))
-
-
 class WindowTracker:
     """Blobs of the marker colours in tracked windows (see the module doc).
 
@@ -176,6 +165,16 @@ class WindowTracker:
         self._steps: dict[int, int] = {}  # guard_step by the smallest marker area
         self._stamp = np.zeros((0, 0), dtype=np.int64)  # flood fill's visited marks
         self._mark = 0
+
+    def warm_up(self) -> None:
+        """Compile the window labelling and the guard's flood fill (or load them from numba's
+        cache, some milliseconds each) now, on a small blank frame, not inside the first frame
+        that needs them."""
+        blank = np.zeros((8, 8, 2), dtype=np.uint8)
+        find_in_windows(blank, self.lut, self.bits, np.array([[0, 0, 2, 2]] * 3, np.int64),
+                        self.classes, 1, 0, self.any_chroma, self._hits, self._comps)
+        component_sizes(blank, self.lut, self.bits, np.zeros((1, 3), np.int64), self.classes,
+                        np.ones(3, np.int64), np.zeros((8, 8), np.int64), 1)
 
     def _components(self, data: NDArray[np.uint8], windows: NDArray[np.int64],
                     classes: NDArray[np.uint8], step: int) -> tuple[list[list[int]] | None, int]:
@@ -215,7 +214,7 @@ class WindowTracker:
         for row in comps:
             if row[COMP_AREA] >= self.min_area_px:
                 k = row[COMP_WINDOW]
-                per_joint[k].append(_blob(row, int(self.classes[k])))
+                per_joint[k].append(blob_of_component(row, int(self.classes[k])))
         for blobs in per_joint:
             blobs.sort(key=lambda b: -b.area_px)  # stable: first-pixel order among equals
         t2 = time.perf_counter()

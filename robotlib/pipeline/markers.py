@@ -6,11 +6,14 @@ colour is (`vision.markers.marker_colour_index`).
 Provides: `vision.markers.Markers`: per joint the largest plausible blob's centre and area, or
 why there is none (missing, ambiguous), never guessed (thesis §4.6.1, DESIGN.md §6).
 
-`MarkerFinder.find` runs classify (`robotlib.pipeline.classify`), blobs
-(`robotlib.pipeline.blobs`) and markers on a frame and times each stage; the main job, the
-replay, the benchmark and the station all find markers through it. Between full frames it
-classifies and labels only windows around the markers of the frames before
-(`vision.tracking`), with the same answer as the whole frame would give.
+`MarkerFinder.find` runs steps 2 to 4 on a frame and times each stage; the main job, the
+replay and the benchmark find markers through it. A whole frame is classified and labelled in
+one pass (`vision.lookup.label_frame`: each pixel looked up once, the marker colours' runs
+joined as the rows are classified), which gives the blobs that classify
+(`robotlib.pipeline.classify`) and then blobs (`robotlib.pipeline.blobs`) give, without
+writing the class image. Between whole frames only windows around the markers of the frames
+before are classified and labelled (`vision.tracking`), with the same answer as the whole
+frame would give.
 """
 
 from __future__ import annotations
@@ -20,13 +23,12 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numpy.typing import NDArray
 
-from robotlib.pipeline.blobs import MIN_AREA_PX, blobs
-from robotlib.pipeline.classify import classify_with_boxes
-from vision.blobs import Blob
+from robotlib.pipeline.blobs import MIN_AREA_PX
+from vision.blobs import Blob, blob_of_component
 from vision.colour_table import ColourTable
 from vision.frame import YUV422Frame
+from vision.lookup import COMP_AREA, COMP_WINDOW, label_frame
 from vision.markers import JOINTS, Markers, find_markers, marker_colour_index
 from vision.tracking import Track, WindowTracker
 
@@ -60,6 +62,9 @@ class StageTimes:
         return self.lookup_s + self.blobs_s + self.markers_s
 
 
+#: Room for this many components of the marker colours in a whole frame (more: made room for).
+FRAME_COMPONENTS = 1024
+
 #: Why a frame was classified whole (`MarkerObservation.full_frame`), besides the tracker's own
 #: reasons (`vision.tracking`: lost, ambiguous, edge, outside).
 FIRST = "first"  # no track yet: the first frame, or the one after `MarkerFinder.reset`
@@ -70,11 +75,9 @@ OFF = "off"  # tracking is switched off
 
 @dataclass(frozen=True, eq=False)
 class MarkerObservation:
-    """Steps 2-4's outputs for one frame. ``classes`` is the whole frame's class image when it
-    was classified whole, else None (tracked: only the windows were). ``full_frame`` says why the
-    whole frame was classified, "" when it was not."""
+    """Steps 2-4's outputs for one frame. ``full_frame`` says why the whole frame was
+    classified, "" when it was not (tracked: only the windows were)."""
 
-    classes: NDArray[np.uint8] | None
     blobs: tuple[Blob, ...]
     markers: Markers
     times: StageTimes
@@ -129,6 +132,8 @@ class MarkerFinder:
             table.lut, table.bits, self.colour_index, rules.min_area_px, rules.min_aspect,
             rules.ambiguity_ratio) if self.track else None
         self.counts = TrackingCounts()
+        self._classes = np.array(self.colours, dtype=np.uint8)  # the marker colours, in order
+        self._comps = np.zeros((FRAME_COMPONENTS, 12), dtype=np.int64)  # `label_frame`'s rows
         self._track: Track | None = None
         self._started = False
 
@@ -138,24 +143,37 @@ class MarkerFinder:
         self._started = False
 
     def warm_up(self) -> None:
-        """Run both paths once on a small blank frame (compiles the lookups, or loads them from
-        numba's cache) without touching the track or the counts."""
-        blank = YUV422Frame(np.zeros((16, 16, 2), dtype=np.uint8))
-        self._full(blank)
+        """Run the whole-frame labelling once on a small blank frame and warm the tracker up
+        (compiles the lookups, or loads them from numba's cache) without touching the track or
+        the counts."""
+        self._full(YUV422Frame(np.zeros((16, 16, 2), dtype=np.uint8)))
         if self.tracker is not None:
-            box = (0, 0, 2, 2)
-            self.tracker.find(blank.data, Track((box,) * 3, ((0.5, 0.5),) * 3, (4,) * 3,
-                                                ((0.0, 0.0),) * 3))
+            self.tracker.warm_up()
 
     def _full(self, frame: YUV422Frame) -> MarkerObservation:
+        """The whole frame in one pass: each pixel looked up once, the marker colours labelled
+        as they are classified (`vision.lookup.label_frame`): the blobs that steps 2 and 3
+        (`classify_with_boxes`, then `blobs`) give, without the class image."""
         t0 = time.perf_counter()
-        classes, boxes = classify_with_boxes(frame, self.table)
+        data = frame.data
+        n = label_frame(data, self.table.lut, self.table.bits, self._classes, self._comps)
+        while n < 0:  # more components than room (a storm of noise): make room, once more
+            self._comps = np.zeros((data.shape[0] * data.shape[1], 12), dtype=np.int64)
+            n = label_frame(data, self.table.lut, self.table.bits, self._classes, self._comps)
         t1 = time.perf_counter()
-        found = blobs(classes, self.colours, self.rules.min_area_px, boxes)
+        per_colour: list[list[Blob]] = [[] for _ in self.colours]
+        min_area = self.rules.min_area_px
+        for row in self._comps[:n].tolist():
+            if row[COMP_AREA] >= min_area:
+                k = row[COMP_WINDOW]
+                per_colour[k].append(blob_of_component(row, self.colours[k]))
+        for found_k in per_colour:
+            found_k.sort(key=lambda b: -b.area_px)  # stable: first-pixel order among equals
+        found = tuple(b for found_k in per_colour for b in found_k)
         t2 = time.perf_counter()
         m = markers(found, self.colour_index, self.rules)
         t3 = time.perf_counter()
-        return MarkerObservation(classes, found, m, StageTimes(t1 - t0, t2 - t1, t3 - t2))
+        return MarkerObservation(found, m, StageTimes(t1 - t0, t2 - t1, t3 - t2))
 
     def find(self, frame: YUV422Frame, full: bool = False) -> MarkerObservation:
         """The frame's class image (when classified whole), blobs and markers, timed."""
@@ -172,7 +190,7 @@ class MarkerFinder:
                 self._track = got.track
                 self.counts.tracked += 1
                 t1 = time.perf_counter()
-                return MarkerObservation(None, got.blobs, got.markers, StageTimes(
+                return MarkerObservation(got.blobs, got.markers, StageTimes(
                     got.lookup_s, got.blobs_s, (t1 - t0) - got.lookup_s - got.blobs_s),
                     windows=got.windows)
             reason = got.reason

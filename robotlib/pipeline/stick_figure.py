@@ -37,6 +37,7 @@ from robotlib.pipeline.records import (
     PerceivedFrame,
 )
 from robotlib.registry import Registry
+from vision import perspective
 from vision.camera import Camera
 from vision.colour_table import ColourTable
 from vision.errors import BadInput
@@ -94,10 +95,13 @@ class VisionSource(StickFigureSource):
 
     def __init__(self, table: ColourTable,
                  estimator: Callable[[Camera | None, int], StickFigureEstimator],
-                 n_register: int = 10) -> None:
+                 n_register: int = 10, warm_up: Callable[[], None] | None = None) -> None:
         super().__init__(n_register)
         self.finder = MarkerFinder(table)
-        self.finder.warm_up()  # compile (or load) the lookups now, not inside the first frame
+        # compile (or load) the lookups and the estimator's step now, not inside a frame
+        self.finder.warm_up()
+        if warm_up is not None:
+            warm_up()
         self._make_estimator = estimator
         self.estimator: StickFigureEstimator | None = None
         self._camera: Camera | None = None
@@ -179,17 +183,19 @@ class SourceSpec:
     about: str
 
 
-def _vision(estimator: Callable[[Camera | None, int], StickFigureEstimator]
+def _vision(estimator: Callable[[Camera | None, int], StickFigureEstimator],
+            warm_up: Callable[[], None] | None = None
             ) -> Callable[[ColourTable | None, int], StickFigureSource]:
     def build(table: ColourTable | None, n: int) -> StickFigureSource:
         if table is None:
             raise BadInput("vision needs a colour table")
-        return VisionSource(table, estimator, n)
+        return VisionSource(table, estimator, n, warm_up)
     return build
 
 
 SOURCES: Registry[SourceSpec] = Registry("perception method", {
-    "perspective": SourceSpec(True, _vision(_perspective), "vision, perspective method (ours)"),
+    "perspective": SourceSpec(True, _vision(_perspective, perspective.warm_up),
+                              "vision, perspective method (ours)"),
     "thesis": SourceSpec(True, _vision(_orthographic), "vision, the thesis's orthographic "
                          "method"),
     "oracle": SourceSpec(False, lambda table, n: OracleSource(n), "the simulator's true figure"),
