@@ -26,10 +26,13 @@ one, over ``repeats`` passes, and reported as median and 95th percentile of all 
 the first frame after each figure's registration. ``in_loop`` is
 ``timing.perception_ms_per_frame`` of a `robotlib imitate` run of the circle (the job's own
 mean over all its frames, registration included), beside ``job_mean``, the same mean over the
-benchmark's circle frames. In the job the renderer runs between two frames on the same core and
-evicts the caches, which slows every stage of perception; ``flushed`` repeats the passes with a
-buffer larger than the caches written between frames (``job_mean_flushed``: the job's mean
-under that condition). Nothing here asserts a time.
+benchmark's circle frames; ``in_loop_median`` is the job's median after registration, beside
+``job_median``, the benchmark's over the same frames. The job renders the camera's frames
+first and perceives them back to back, as from a camera's buffer (`robotlib.pipeline.job.watch`):
+rendered between two frames, the renderer evicts the caches of the core that perceives, and
+waiting idle for a frame leaves it as cold. ``flushed`` repeats the passes with a buffer larger
+than the caches written between frames, which is what a renderer on the perceiving core costs
+(``job_mean_flushed``: the job's mean under that condition). Nothing here asserts a time.
 """
 
 from __future__ import annotations
@@ -385,10 +388,12 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet:
     tracked = [x.seconds for x in pipe_all if not x.full_frame]
     whole = [x.seconds for x in pipe_all if x.full_frame]
     circle = [k for k, f in enumerate(FIGURES) if k < len(bench.registration) and f == "circle"]
-    job_mean = job_mean_flushed = None
+    job_mean = job_mean_flushed = job_median = None
     if circle:
-        start, _, end = bench.figures()[circle[0]]
+        start, n_reg, end = bench.figures()[circle[0]]
         job_mean = float(np.mean([[x.seconds for x in p[start:end]] for p in pipe_passes])) * 1e3
+        job_median = float(np.median([[x.seconds for x in p[start + n_reg:end]]
+                                      for p in pipe_passes])) * 1e3
         m = len(bench.frames)
         job_mean_flushed = float(np.mean([x.seconds for k, x in enumerate(flushed)
                                           if start <= k % m < end])) * 1e3
@@ -413,15 +418,21 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet:
             for k, s in enumerate(STAGES)}},
         "job_mean": job_mean,
         "job_mean_flushed": job_mean_flushed,
+        "job_median": job_median,
         "in_loop": None,
+        "in_loop_median": None,
     }
     if in_loop:
         timing = in_loop_cost(seed)
         ms["in_loop"] = float(timing["perception_ms_per_frame"])
         ms["in_loop_timing"] = timing
+        spread = timing.get("perception_ms") or {}
+        ms["in_loop_median"] = spread.get("median")
         if job_mean and job_mean_flushed:
             ms["in_loop_ratio"] = ms["in_loop"] / job_mean
             ms["in_loop_ratio_flushed"] = ms["in_loop"] / job_mean_flushed
+        if job_median and ms["in_loop_median"]:
+            ms["in_loop_ratio_median"] = ms["in_loop_median"] / job_median
 
     # accuracy: the classifier on whole frames, the tracked markers, the stick figures
     colour = marker_precision_recall(table.class_names, [table.classify(f) for f in bench.frames],

@@ -106,10 +106,11 @@ def vision_summary(v: dict) -> str:
         f", p95 {f(ms['undisturbed']['pipeline']['p95'])}; baseline median "
         f"{f(ms['undisturbed']['baseline']['median'])}, p95 "
         f"{f(ms['undisturbed']['baseline']['p95'])}",
-        f"  caches flushed between frames (as by the job's renderer): median "
+        f"  caches flushed between frames (as a renderer on this core would): median "
         f"{f(ms['flushed']['median'])}, p95 {f(ms['flushed']['p95'])}",
-        f"  in the job: {f(ms['in_loop'])} ms/frame (metrics.json timing); the same mean here "
-        f"{f(ms['job_mean'])}, flushed {f(ms['job_mean_flushed'])}",
+        f"  in the job: mean {f(ms['in_loop'])} ms/frame (metrics.json timing), here "
+        f"{f(ms['job_mean'])} (flushed {f(ms['job_mean_flushed'])}); median after "
+        f"registration {f(ms.get('in_loop_median'))}, here {f(ms.get('job_median'))}",
         f"  tracking: {tr['tracked']}/{tr['frames']} frames tracked, {tr['lost']} lost, whole "
         f"frames {tr['full_frame']}",
     ]

@@ -18,7 +18,7 @@ import contextlib
 import gc
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -163,9 +163,21 @@ def watch(config: ImitationConfig, sink: messages.Sink | None = None,
     if with_frames and table is None:
         table = load_colour_table(config.colour_table)
     clock = RenderClock()
-    perception = perceive(observe(demo, config, with_frames, clock), config,
-                          demo.registration_frames, table, sink if with_frames else None,
-                          progress, demo.n_frames)
+    observations: Iterable[Observation] = observe(demo, config, with_frames, clock)
+    if with_frames:
+        # The camera's frames first, then perception over them back to back, as from a
+        # camera's frame buffer (the thesis, too, ran its networks on its logs, §4.6). The
+        # renderer stands in for the camera, which costs the robot's CPU nothing; rendered
+        # between two frames it left the perceiving core cold, and the same vision cost 3-7
+        # times what it does on frames in memory (`robotlib bench vision`: in_loop).
+        rendered = []
+        for obs in observations:
+            rendered.append(obs)
+            if progress is not None:
+                progress(obs.index + 1, demo.n_frames)
+        observations, progress = rendered, None
+    perception = perceive(observations, config, demo.registration_frames, table,
+                          sink if with_frames else None, progress, demo.n_frames)
     return Watched(demo, perception, clock.seconds, watch_s=time.perf_counter() - t0)
 
 
