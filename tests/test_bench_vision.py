@@ -31,7 +31,8 @@ def frames(table):
 @pytest.fixture(scope="module")
 def result(table, frames):
     test, train = frames
-    return run_vision_bench(table, bench=test, train=train, repeats=2, in_loop=False)
+    return run_vision_bench(table, bench=test, train=train, repeats=2, in_loop=False,
+                            robustness=False)
 
 
 def test_every_figure_is_reported(result) -> None:
@@ -108,3 +109,19 @@ def test_baseline_accuracy_is_that_of_its_thresholds(table, frames, result) -> N
         assert base["colour"][name]["recall"] == pytest.approx(r)
     assert base["blob_centre_error_px"]["markers"] > 0
     assert "training frames" in base["fitted_on"]
+
+
+def test_tracking_robustness_accepts_no_wrong_marker_and_recovers() -> None:
+    from robotlib.bench.vision import HIDDEN_FRAMES, tracking_robustness
+
+    r = tracking_robustness(load_colour_table(), seed=0)
+    for case in ("noise_10", "elbow_hidden_5"):
+        assert r[case]["wrong_markers"] == 0
+        assert r[case]["frames"] == r[case]["tracked"] + sum(r[case]["full_frame"].values())
+    hid = r["elbow_hidden_5"]
+    first, last = hid["hidden"]
+    assert last - first + 1 == HIDDEN_FRAMES and hid["elbow_missing_while_hidden"]
+    assert hid["lost"] >= HIDDEN_FRAMES  # every hidden frame is counted, none is tracked
+    assert last < hid["tracked_again"] <= last + HIDDEN_FRAMES  # tracked again soon after
+    assert r["noise_10"]["tracked"] >= 0.8 * (r["noise_10"]["frames"] - r["noise_10"][
+        "full_frame"]["asked"])

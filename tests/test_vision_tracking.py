@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robotlib.bench.vision import hide_marker
 from robotlib.models import load_colour_table
 from robotlib.pipeline.markers import ASKED, UNTRACKED, MarkerFinder
 from vision.blobs import central_moments, ellipse_from_mask
@@ -236,19 +237,10 @@ def test_tracking_gives_the_whole_frames_markers_under_noise_10(table, noisy) ->
     assert sum(o.tracked for o in tracked) >= 0.8 * n_after
 
 
-def _hide(frame: YUV422Frame, label: np.ndarray, cls: int) -> YUV422Frame:
-    """The frame with one class's pixels (and a 3-pixel ring, chroma bleeds) painted grey."""
-    mask = cv2.dilate((label == cls).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
-    data = frame.data.copy()
-    data[mask, 0] = 90
-    data[mask, 1] = 128
-    return YUV422Frame(data)
-
-
 def test_a_marker_hidden_for_five_frames_is_lost_and_found_again(table, noisy) -> None:
     red = table.class_index("red")
     hidden = range(20, 25)
-    frames = [_hide(f, lab, red) if i in hidden else f
+    frames = [hide_marker(f, lab, red) if i in hidden else f
               for i, (f, lab) in enumerate(zip(noisy.frames, noisy.labels, strict=True))]
     finder = MarkerFinder(table)
     tracked = _run(finder, frames)

@@ -53,7 +53,7 @@ from numpy.typing import NDArray
 from robotlib.log import topics
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import demonstration
-from robotlib.pipeline.markers import MarkerRules
+from robotlib.pipeline.markers import MarkerFinder, MarkerRules
 from robotlib.pipeline.records import Observation
 from robotlib.pipeline.stick_figure import SOURCES, VisionSource
 from robotlib.training.colour_table import marker_precision_recall
@@ -340,9 +340,56 @@ def in_loop_cost(seed: int = 0) -> dict[str, Any]:
     return dict(m["timing"])
 
 
+def hide_marker(frame: YUV422Frame, label: NDArray[np.uint8], cls: int) -> YUV422Frame:
+    """The frame with one class's pixels (and a 3-pixel ring: chroma bleeds) painted grey, as
+    if something passed in front of that marker."""
+    mask = cv2.dilate((label == cls).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    data = frame.data.copy()
+    data[mask, 0] = 90
+    data[mask, 1] = 128
+    return YUV422Frame(data)
+
+
+#: Frames the elbow's marker is hidden in `tracking_robustness`, from the figure's middle.
+HIDDEN_FRAMES = 5
+ROBUST_NOISE_SIGMA = 10.0
+
+
+def tracking_robustness(table: ColourTable, seed: int = 0) -> dict[str, Any]:
+    """Tracking on the circle with sensor noise sigma 10, then the same frames with the elbow's
+    marker hidden for 5 frames in the middle of the figure: frames tracked and classified
+    whole (by reason), and ``wrong_markers``, the frames whose markers are not the whole
+    frame's (a wrong marker accepted; 0 is the rule); for the hidden marker, the frames it was
+    hidden and the first frame tracked again."""
+    noisy = render_bench_frames(table, seed + 1, quiet=True, figures=("circle",),
+                                noise_sigma=ROBUST_NOISE_SIGMA)
+    _, n_reg, end = noisy.figures()[0]
+    mid = (n_reg + end) // 2
+    hidden = range(mid, mid + HIDDEN_FRAMES)
+    elbow = table.class_index(MARKER_COLOURS["elbow"])
+    cases = {"noise_10": noisy.frames,
+             "elbow_hidden_5": [hide_marker(f, lab, elbow) if i in hidden else f
+                                for i, (f, lab) in enumerate(zip(noisy.frames, noisy.labels,
+                                                                 strict=True))]}
+    out: dict[str, Any] = {}
+    for name, frames in cases.items():
+        finder = MarkerFinder(table)
+        tracked = [finder.find(f, full=i < n_reg) for i, f in enumerate(frames)]
+        whole = [MarkerFinder(table, track=False).find(f) for f in frames]
+        out[name] = {**finder.counts.as_dict(), "wrong_markers": sum(
+            a.markers != b.markers for a, b in zip(tracked, whole, strict=True))}
+        if name == "elbow_hidden_5":
+            again = next((i for i in range(hidden.stop, len(frames)) if tracked[i].tracked),
+                         None)
+            out[name] |= {"hidden": [hidden.start, hidden.stop - 1], "tracked_again": again,
+                          "elbow_missing_while_hidden": all(
+                              tracked[i].markers.elbow is None for i in hidden)}
+    return out
+
+
 def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet: bool = False,
                      bench: BenchFrames | None = None, train: BenchFrames | None = None,
-                     in_loop: bool = True) -> dict[str, Any]:
+                     in_loop: bool = True, robustness: bool = True) -> dict[str, Any]:
     """Speed and accuracy of the pipeline and the baseline (see the module doc); ``bench`` and
     ``train`` replace the rendered test and training frames (the tests pass a few)."""
     if bench is None:
@@ -439,6 +486,7 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet:
                                      bench.labels)
     base_colour = _mask_precision_recall(baseline, bench)
     thesis, _ = run_pipeline(table, bench, "thesis")
+    robust = tracking_robustness(table, seed) if robustness else None
     return {
         "frames": n,
         "repeats": len(pipe_passes),
@@ -451,6 +499,7 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet:
         "stick_error_deg": {"thesis": stick_errors(thesis, bench),
                             "perspective": stick_errors(first, bench)},
         "tracking": counts,
+        "tracking_robustness": robust,
         "baseline_accuracy": {
             "colour": base_colour,
             "blob_centre_error_px": _centre_summary(centre_errors(

@@ -114,6 +114,11 @@ def vision_summary(v: dict) -> str:
         f"  tracking: {tr['tracked']}/{tr['frames']} frames tracked, {tr['lost']} lost, whole "
         f"frames {tr['full_frame']}",
     ]
+    for case, r in (v.get("tracking_robustness") or {}).items():
+        hidden = (f"; hidden {r['hidden'][0]}-{r['hidden'][1]}, tracked again at "
+                  f"{r['tracked_again']}" if "hidden" in r else "")
+        lines.append(f"  tracking, {case}: {r['tracked']}/{r['frames']} tracked, {r['lost']} "
+                     f"lost {r['full_frame']}, wrong markers {r['wrong_markers']}{hidden}")
     for who, acc in (("pipeline", v), ("baseline", v["baseline_accuracy"])):
         c = acc["blob_centre_error_px"]
         lines.append(f"  {who}: blob centre error median {f(c['median'])} px, p95 "
