@@ -49,6 +49,31 @@ def test_grid_is_the_product_with_stable_ids():
     assert Cell.from_json(json.loads(json.dumps(cells[5].to_json()))) == cells[5]
 
 
+def test_camera_rates_are_a_dimension_of_the_grid():
+    g = fast_grid(figures="hline", fps_text="15,30,15")
+    cells = g.cells()
+    assert [c.fps for c in cells] == [15.0, 30.0]
+    assert [c.id for c in cells] == ["hline-15fps.joints.oracle.nao.nets.kinematic.s0",
+                                     "hline-30fps.joints.oracle.nao.nets.kinematic.s0"]
+    assert [c.config().camera_fps for c in cells] == [15.0, 30.0]
+    assert Cell.from_json(json.loads(json.dumps(cells[1].to_json()))) == cells[1]
+    # left out: the scene's rate, and the id without it (as before the option)
+    default = fast_grid(figures="hline").cells()[0]
+    assert default.fps is None and default.camera_fps == default.config().camera_fps == 15.0
+    assert default.id == "hline.joints.oracle.nao.nets.kinematic.s0"
+    assert fast_grid(figures="hline", fps_text="29.97").cells()[0].id.startswith(
+        "hline-29p97fps.")
+
+
+@pytest.mark.parametrize("text, message", [
+    ("0", "finite number > 0"), ("15,-30", "finite number > 0"), ("nan", "finite number > 0"),
+    ("inf", "finite number > 0"), ("fast", "not a frame rate"), (",", "at least one"),
+])
+def test_bad_camera_rates_are_bad_input(text, message):
+    with pytest.raises(BadInput, match=f"--fps.*{message}"):
+        fast_grid(figures="hline", fps_text=text)
+
+
 def test_level_names_come_from_the_registry():
     g = fast_grid(figures="circle", level="all")
     assert g.level == LEVELS
@@ -269,6 +294,9 @@ def _cli(tmp_path, *args):
     (["--figures", "circle", "--robot", "r2d2"], "--robot: unknown name"),
     (["--figures", "circle", "--perception", "x"], "--perception: unknown name"),
     (["--figures", "circle", "--workers", "0"], "--workers"),
+    (["--figures", "circle", "--fps", "0"], "--fps: a frame rate is a finite number > 0"),
+    (["--figures", "circle", "--fps", "15,nan"], "--fps: a frame rate is a finite number > 0"),
+    (["--figures", "circle", "--fps", "15,inf"], "--fps: a frame rate is a finite number > 0"),
     (["--figures", "circle", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"],
      "not allowed with"),
 ])

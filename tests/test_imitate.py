@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -54,6 +55,11 @@ def test_vision_pybullet_circle_with_closed_form(tmp_path):
     (["--figure", "circle", "--markers", "right_wrist=RWRI"], "--markers"),
     (["--figure", "circle", "--seed", "-3"], "seed"),
     (["--figure", "circle", "--noise", "nan"], "--noise"),
+    (["--figure", "circle", "--fps", "0"], "--fps: a frame rate is a finite number > 0"),
+    (["--figure", "circle", "--fps", "-15"], "--fps: a frame rate is a finite number > 0"),
+    (["--figure", "circle", "--fps", "nan"], "--fps: a frame rate is a finite number > 0"),
+    (["--figure", "circle", "--fps", "inf"], "--fps: a frame rate is a finite number > 0"),
+    (["--figure", "circle", "--fps", "fast"], "--fps: a frame rate is a number"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, args, message):
     proc = subprocess.run([sys.executable, "-m", "robotlib.cli", "imitate", *args,
@@ -62,6 +68,39 @@ def test_bad_input_is_one_line_exit_2(tmp_path, args, message):
     assert proc.returncode == 2, proc.stderr
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
+
+
+def test_the_camera_rate_is_chosen_with_fps(tmp_path):
+    """--fps sets the rate the robot's camera watches at: the same scripted figure in twice
+    the frames at 30 fps, the rate recorded; without it, the scene's rate (15 for a script)."""
+    fast = ("--figure", "hline", "--perception", "oracle", "--inverse", "closed-form",
+            "--backend", "kinematic", "--no-log")
+    frames = {}
+    for fps in (None, "30"):
+        code, out = run_cli(tmp_path / str(fps), *fast, *(("--fps", fps) if fps else ()))
+        assert code == 0
+        m = load_metrics(out)
+        frames[fps] = m["frames"]["demonstration"]
+        assert m["config"]["fps"] == (15.0 if fps is None else 30.0)
+        assert m["drawing"]["demo_class"] == m["drawing"]["robot_class"] == "hline"
+    assert abs(frames["30"] - 2 * frames[None]) <= 1
+
+
+def test_the_config_takes_the_scene_rate_unless_given():
+    from robotlib.backends.scene import default_scene
+    from robotlib.pipeline.config import ImitationConfig
+    from vision.errors import BadInput
+
+    assert ImitationConfig(figure="circle").camera_fps == default_scene().camera_fps == 15.0
+    rec = ImitationConfig(figure=None, motion_path=Path("clip.trc"))
+    assert rec.camera_fps == default_scene(recording=True).camera_fps
+    assert ImitationConfig(figure="circle", fps=30.0).camera_fps == 30.0
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(BadInput, match="--fps"):
+            ImitationConfig(figure="circle", fps=bad)
+    # a replay reads the rate its log was recorded at
+    assert ImitationConfig.from_json(ImitationConfig(figure="circle", fps=30.0).to_json(),
+                                     "log").camera_fps == 30.0
 
 
 def test_out_must_be_a_folder(tmp_path):

@@ -27,6 +27,7 @@ class Scene:
     head_pitch_rad: float
     floor_z_m: float
     wall_x_m: float
+    camera_fps: float  # the rate the robot's camera watches at, frames per second
 
 
 def _board(d: dict[str, list[float] | float]) -> BoardPose:
@@ -39,7 +40,7 @@ def _board(d: dict[str, list[float] | float]) -> BoardPose:
 def default_scene(robot: str | None = None, recording: bool = False) -> Scene:
     """The scene of the data file; ``recording``: the variant for recorded motion (its
     ``[recording]`` table overrides ``[scene]``: the board beyond the arm's reach, an oblique
-    rear view)."""
+    rear view, the camera's rate)."""
     data = scenes.load("imitation")
     d = {**data["scene"], **data["recording"]} if recording else data["scene"]
     x, y = (float(v) for v in d["demonstrator_xy_m"])
@@ -47,5 +48,6 @@ def default_scene(robot: str | None = None, recording: bool = False) -> Scene:
                   demo_board_xyz_m=_xyz(d["demo_board_xyz_m"]),
                   robot_board=_board(data["robot_board"]),
                   head_yaw_rad=float(d["head_yaw_rad"]), head_pitch_rad=float(d["head_pitch_rad"]),
-                  floor_z_m=float(d["floor_z_m"]), wall_x_m=float(d["wall_x_m"]))
+                  floor_z_m=float(d["floor_z_m"]), wall_x_m=float(d["wall_x_m"]),
+                  camera_fps=float(d["camera_fps"]))
     return scene if robot is None else replace(scene, robot=robot)

@@ -1,6 +1,7 @@
 """`robotlib evaluate`: a grid of imitation runs (recorded motions or scripted figures x level x
-perception x robot x inverse x backend x seed) on a local Dask cluster or an existing one; one
-row per cell in DIR/results.csv, DIR/summary.json, plots, each cell's files in DIR/cells/<id>/.
+perception x robot x inverse x backend x camera rate x seed) on a local Dask cluster or an
+existing one; one row per cell in DIR/results.csv, DIR/summary.json, plots, each cell's files
+in DIR/cells/<id>/.
 
 Every list option takes comma-separated names, or `all`; each defaults to what `robotlib
 imitate` does. A killed run continues with --resume; a cell that fails is recorded and the run
@@ -58,6 +59,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    else DEFAULTS[name])
         p.add_argument(option, metavar=f"{name[0].upper()},...",
                        help=f"{what}: {', '.join(known)} or all (default: {default})")
+    p.add_argument("--fps", metavar="RATE,...",
+                   help="the robot's camera rates, frames per second, each finite and > 0 (the "
+                        "Nao's runs at 15 or 30; default: the scene's, as robotlib imitate)")
     p.add_argument("--seeds", metavar="N,...",
                    help=f"seeds, or ranges A-B (default: {DEFAULTS['seed']})")
     p.add_argument("--noise", type=float, metavar="SIGMA", help="camera noise on Y and U/V, "
@@ -91,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
     grid = Grid.build(motions=args.motions, figures=args.figures, level=args.level,
                       perception=args.perception, robot=args.robot, inverse=args.inverse,
                       backend=args.backend, seeds_text=args.seeds, noise_sigma=args.noise,
-                      markers=args.markers, write_log=args.logs, from_rest=args.from_rest)
+                      markers=args.markers, write_log=args.logs, from_rest=args.from_rest,
+                      fps_text=args.fps)
     labels = Labels.read(args.labels) if args.labels is not None else None
     res = evaluate(grid, args.out, workers=args.workers, scheduler=args.scheduler,
                    resume=args.resume, labels=labels, connect_timeout_s=args.connect_timeout)

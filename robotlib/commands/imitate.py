@@ -4,6 +4,7 @@ redraws; results and plots are written to --out (metrics.json, drawing.png, join
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
@@ -22,6 +23,17 @@ def seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"a seed is a whole number, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"a seed is >= 0, got {value}")
+    return value
+
+
+def frame_rate(text: str) -> float:
+    """A camera rate: a finite number of frames per second > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a frame rate is a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"a frame rate is a finite number > 0, got {text!r}")
     return value
 
 
@@ -50,6 +62,17 @@ def add_demonstration(p: argparse.ArgumentParser) -> None:
                    help="camera noise on Y and U/V, 8-bit code values (default 2)")
     p.add_argument("--from-rest", action="store_true",
                    help="a scripted figure starts and ends with the arm hanging, as a person's")
+    p.add_argument("--fps", type=frame_rate, metavar="RATE",
+                   help="the robot's camera rate, frames per second (the Nao's runs at 15 or "
+                        f"30; default: {scene_fps(False):g} for --figure, {scene_fps(True):g} "
+                        "for --motion, from robotlib/scenes/imitation.toml)")
+
+
+def scene_fps(recording: bool) -> float:
+    """The camera rate of the scene (`[scene]`, or `[recording]` for recorded motion)."""
+    from robotlib.backends.scene import default_scene
+
+    return default_scene(recording=recording).camera_fps
 
 
 def add_level(p: argparse.ArgumentParser) -> None:
@@ -79,7 +102,7 @@ def config_from_args(args: argparse.Namespace) -> ImitationConfig:
         perception=args.perception, robot=args.robot, backend=args.backend,
         inverse=args.inverse, seed=args.seed, colour_table=args.colour_table,
         inverse_models=args.inverse_models, noise_sigma=args.noise,
-        level=args.level or "auto", from_rest=args.from_rest)
+        level=args.level or "auto", from_rest=args.from_rest, fps=args.fps)
 
 
 def run(args: argparse.Namespace) -> int:

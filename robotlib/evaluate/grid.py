@@ -1,5 +1,5 @@
 """The grid of an evaluation: demonstrations x level x perception x robot x inverse x backend x
-seed, each combination a `Cell` with a stable id (DESIGN.md §16).
+camera rate x seed, each combination a `Cell` with a stable id (DESIGN.md §16).
 
 Every name is checked when the grid is built, by the registries the main job uses (an unknown
 one is a `BadInput` naming the known ones), and ``all`` stands for every registered name. The
@@ -9,12 +9,19 @@ same ids (that is what ``--resume`` relies on):
 
 >>> Cell("figure", "circle", "joints", "oracle", "nao", "nets", "kinematic", 3).id
 'circle.joints.oracle.nao.nets.kinematic.s3'
+
+A camera rate given explicitly (``--fps``) is part of the demonstration's name in the id; left
+out, a cell runs at the scene's rate for its demonstration and its id has none:
+
+>>> Cell("figure", "circle", "joints", "oracle", "nao", "nets", "kinematic", 3, fps=30.0).id
+'circle-30fps.joints.oracle.nao.nets.kinematic.s3'
 """
 
 from __future__ import annotations
 
 import glob
 import itertools
+import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, fields
@@ -22,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.backends.scene import default_scene
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import IMITATORS, LEVELS, ImitationConfig
 from robotlib.pipeline.inverse import INVERSE_MODELS
@@ -30,8 +38,9 @@ from robotlib.robots import load_robot
 from vision.errors import BadInput
 
 ALL = "all"
-#: The grid's dimensions besides the demonstration, in the order of a cell id.
-DIMENSIONS = ("level", "perception", "robot", "inverse", "backend")
+#: The grid's dimensions besides the demonstration and the seed, which a summary groups by: in
+#: the order of a cell id, then the camera rate (the rate the cells ran at).
+DIMENSIONS = ("level", "perception", "robot", "inverse", "backend", "fps")
 #: The main job's defaults (`ImitationConfig`), which a grid's dimensions default to.
 DEFAULTS: dict[str, Any] = {f.name: f.default for f in fields(ImitationConfig)}
 _UNSAFE = re.compile(r"[^A-Za-z0-9_+-]+")
@@ -53,6 +62,14 @@ class Cell:
     markers: str | None = None  # ROLE=NAME,... for recordings
     write_log: bool = False  # keep the perception log (perception.mcap) of the cell
     from_rest: bool = False  # a scripted figure starts and ends with the arm hanging
+    fps: float | None = None  # the camera's frame rate; None: the scene's for the demonstration
+
+    @property
+    def camera_fps(self) -> float:
+        """The rate the cell runs at: its own, or the scene's for its demonstration
+        (`robotlib.pipeline.config.ImitationConfig.fps`)."""
+        return self.fps if self.fps is not None else default_scene(
+            recording=self.source == "motion").camera_fps
 
     @property
     def demo_name(self) -> str:
@@ -64,13 +81,16 @@ class Cell:
         name = _UNSAFE.sub("-", self.demo_name).strip("-.") or "motion"
         if self.from_rest:
             name += "-from-rest"
+        if self.fps is not None:
+            name += "-" + f"{self.fps:g}".replace(".", "p") + "fps"
         return ".".join([name, self.level, self.perception, self.robot, self.inverse,
                          self.backend, f"s{self.seed}"])
 
     @property
     def group(self) -> tuple[str, ...]:
         """The parameters a summary groups by (all but the demonstration and the seed)."""
-        return tuple(getattr(self, d) for d in DIMENSIONS)
+        return tuple(str(self.camera_fps if d == "fps" else getattr(self, d))
+                     for d in DIMENSIONS)
 
     def config(self) -> ImitationConfig:
         """The main job's configuration of this cell (checked when built)."""
@@ -80,7 +100,7 @@ class Cell:
             motion_path=Path(self.demo) if motion else None, markers=self.markers,
             perception=self.perception, robot=self.robot, backend=self.backend,
             inverse=self.inverse, seed=self.seed, noise_sigma=self.noise_sigma,
-            level=self.level, from_rest=self.from_rest)
+            level=self.level, from_rest=self.from_rest, fps=self.fps)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -143,6 +163,27 @@ def seeds(text: str | None) -> list[int]:
     return out
 
 
+def rates(text: str | None) -> list[float | None]:
+    """``"15,30"`` -> camera rates, frames per second, each finite and > 0, duplicates
+    dropped; ``[None]`` (the scene's rate) when ``text`` is None."""
+    if text is None:
+        return [None]
+    out: list[float | None] = []
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise BadInput("--fps needs at least one frame rate")
+    for item in items:
+        try:
+            value = float(item)
+        except ValueError:
+            raise BadInput(f"--fps: {item!r} is not a frame rate (a number)") from None
+        if not (math.isfinite(value) and value > 0):
+            raise BadInput(f"--fps: a frame rate is a finite number > 0, got {item!r}")
+        if value not in out:
+            out.append(value)
+    return out
+
+
 def _natural(path: str) -> list[Any]:
     """Sort key: digits as numbers (a2 before a10)."""
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path)]
@@ -178,6 +219,7 @@ class Grid:
     markers: str | None = None
     write_log: bool = False
     from_rest: bool = False
+    fps: tuple[float | None, ...] = (None,)  # camera rates; None: the scene's
 
     @classmethod
     def build(cls, *, motions: Sequence[str] | None = None, figures: str | None = None,
@@ -185,7 +227,8 @@ class Grid:
               robot: str | None = None, inverse: str | None = None,
               backend: str | None = None, seeds_text: str | None = None,
               noise_sigma: float | None = None, markers: str | None = None,
-              write_log: bool = False, from_rest: bool = False) -> Grid:
+              write_log: bool = False, from_rest: bool = False,
+              fps_text: str | None = None) -> Grid:
         """The grid of the command-line options (each a comma-separated list, None for the
         main job's default: the level's is figure for motions and joints for figures), every
         name checked."""
@@ -208,26 +251,27 @@ class Grid:
             tuple(names("--backend", backend, BACKENDS.names, DEFAULTS["backend"])),
             tuple(seeds(seeds_text)),
             float(DEFAULTS["noise_sigma"] if noise_sigma is None else noise_sigma),
-            markers, write_log, from_rest)
+            markers, write_log, from_rest, tuple(rates(fps_text)))
         grid.check()
         return grid
 
     def cells(self) -> list[Cell]:
         """Every combination, the demonstration outermost."""
         return [Cell(self.source, demo, lv, pe, ro, inv, be, seed, self.noise_sigma,
-                     self.markers, self.write_log, self.from_rest)
-                for demo, lv, pe, ro, inv, be, seed in itertools.product(
+                     self.markers, self.write_log, self.from_rest, fps)
+                for demo, lv, pe, ro, inv, be, fps, seed in itertools.product(
                     self.demos, self.level, self.perception, self.robot, self.inverse,
-                    self.backend, self.seeds)]
+                    self.backend, self.fps, self.seeds)]
 
     def check(self) -> None:
         """Every combination of the dimensions is a configuration the main job accepts, and no
         two cells share an id (two motion files of the same name)."""
         demo = self.demos[0]
-        for lv, pe, ro, inv, be in itertools.product(self.level, self.perception, self.robot,
-                                                     self.inverse, self.backend):
+        for lv, pe, ro, inv, be, fps in itertools.product(self.level, self.perception,
+                                                          self.robot, self.inverse,
+                                                          self.backend, self.fps):
             Cell(self.source, demo, lv, pe, ro, inv, be, self.seeds[0], self.noise_sigma,
-                 self.markers).config()
+                 self.markers, fps=fps).config()
         by_name: dict[str, str] = {}
         for d in self.demos:
             name = Cell(self.source, d, self.level[0], self.perception[0], self.robot[0],

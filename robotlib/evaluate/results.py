@@ -10,7 +10,7 @@ The columns of ``results.csv`` (`COLUMNS`), in order:
 
 - the cell: ``cell`` (its id), ``source`` (figure, motion), ``demo`` (the figure, or the motion
   file's path), ``level``, ``perception``, ``robot``, ``inverse``, ``backend``, ``seed``,
-  ``noise_sigma``;
+  ``noise_sigma``, ``fps`` (the camera rate it ran at: its ``--fps``, or the scene's);
 - its label: ``action``, ``expected_figure``, ``expected_class`` (empty when unknown);
 - how it went: ``status`` (ok, bad-input, error), ``tries`` (how many times a worker started
   it: more than 1 when a worker died under it), ``error`` (one line);
@@ -41,7 +41,7 @@ METRICS_FILE = "metrics.json"
 RESULTS = "results.csv"
 
 PARAMETERS = ("cell", "source", "demo", "level", "perception", "robot", "inverse", "backend",
-              "seed", "noise_sigma")
+              "seed", "noise_sigma", "fps")
 LABELS = ("action", "expected_figure", "expected_class")
 STATUS = ("status", "tries", "error")
 #: Headline metrics: column -> path in metrics.json (DESIGN.md §8).
@@ -102,7 +102,8 @@ def row(cell: Cell, record: Mapping[str, Any], metrics: Mapping[str, Any] | None
     out: dict[str, Any] = dict.fromkeys(COLUMNS)
     out.update(cell=cell.id, source=cell.source, demo=cell.demo, level=cell.level,
                perception=cell.perception, robot=cell.robot, inverse=cell.inverse,
-               backend=cell.backend, seed=cell.seed, noise_sigma=cell.noise_sigma)
+               backend=cell.backend, seed=cell.seed, noise_sigma=cell.noise_sigma,
+               fps=cell.camera_fps)
     if label is not None:
         out.update(action=label.action,
                    expected_figure=label.figure.label if label.figure else None,

@@ -1,13 +1,13 @@
 """``summary.json``: the evaluation per group of parameters, and its table for the terminal.
 
 A group is the cells that share every parameter but the demonstration and the seed (level,
-perception, robot, inverse, backend). For each group: how many cells, how many finished ok and
-how many failed (by status); for each headline metric (`SUMMARISED`) over the ok cells, the
-count, mean, median and 90th percentile; and where cells have a label (a recorded motion of a
-known action, or a scripted figure), the recognition on each side (``demo``: the
-demonstrator's drawing, ``robot``: the robot's): accuracy over the cells whose label says what
-figure they should give, the same per action, and the confusion table (actions x recognised
-figures, counts, every labelled cell).
+perception, robot, inverse, backend, and the camera rate they ran at). For each group: how many
+cells, how many finished ok and how many failed (by status); for each headline metric
+(`SUMMARISED`) over the ok cells, the count, mean, median and 90th percentile; and where cells
+have a label (a recorded motion of a known action, or a scripted figure), the recognition on
+each side (``demo``: the demonstrator's drawing, ``robot``: the robot's): accuracy over the
+cells whose label says what figure they should give, the same per action, and the confusion
+table (actions x recognised figures, counts, every labelled cell).
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def recognition(rows: Sequence[Mapping[str, Any]], side: str) -> dict[str, Any] 
 
 
 def group_key(r: Mapping[str, Any]) -> tuple[str, ...]:
-    return tuple(str(r[d]) for d in DIMENSIONS)
+    return tuple(str(r.get(d)) for d in DIMENSIONS)
 
 
 def summarise(rows: Sequence[Mapping[str, Any]], total_cells: int | None = None

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.backends.scene import default_scene
 from robotlib.motion import check_motion_path
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.inverse import INVERSE_MODELS
@@ -45,7 +46,8 @@ class ImitationConfig:
     inverse_models: Path | None = None
     max_speed_deg_s: float = 90.0  # the controller's joint speed limit
     target_step: int = 3  # every k-th smoothed frame becomes a target
-    fps: float = 15.0
+    fps: float | None = None  # the camera's frame rate; None: the scene's (`camera_fps` of
+    # robotlib/scenes/imitation.toml, whose [recording] table has the rate for recordings)
     noise_sigma: float = 2.0  # camera noise on Y and on U/V, 8-bit code values
     level: str = "auto"  # what is imitated (LEVELS); auto: figure for a recording, else joints
     # (the thesis)
@@ -54,6 +56,9 @@ class ImitationConfig:
     def __post_init__(self) -> None:
         if self.figure is not None and self.figure not in FIGURES:
             raise BadInput(f"unknown figure {self.figure!r}; choose one of {', '.join(FIGURES)}")
+        if self.fps is None:
+            object.__setattr__(self, "fps", default_scene(
+                recording=self.motion_path is not None).camera_fps)
         if self.level == "auto":
             object.__setattr__(self, "level", "figure" if self.motion_path is not None
                                else "joints")
@@ -76,7 +81,7 @@ class ImitationConfig:
             raise BadInput(f"a seed is a whole number >= 0, got {self.seed!r}")
         for name, option, low in (("noise_sigma", "--noise", 0.0),
                                   ("max_speed_deg_s", "the joint speed limit", None),
-                                  ("fps", "the frame rate", None)):
+                                  ("fps", "--fps (the camera's frame rate)", None)):
             value = getattr(self, name)
             if not isinstance(value, int | float) or not math.isfinite(value) or (
                     value < low if low is not None else value <= 0):
@@ -95,6 +100,12 @@ class ImitationConfig:
             if path is not None and not Path(path).is_file():
                 raise BadInput(f"{name.replace('_', ' ')} {path}: no such file")
         return self
+
+    @property
+    def camera_fps(self) -> float:
+        """The camera's frame rate, frames per second (`fps`, resolved when built)."""
+        assert self.fps is not None
+        return float(self.fps)
 
     @property
     def name(self) -> str:

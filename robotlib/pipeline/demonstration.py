@@ -60,10 +60,11 @@ class Demonstration:
 def demonstration(config: ImitationConfig) -> Demonstration:
     """The configured demonstration, with the registration phase first."""
     if config.motion_path is not None:
-        motion = load_motion(config.motion_path, markers=config.markers, fps=config.fps)
+        motion = load_motion(config.motion_path, markers=config.markers,
+                             fps=config.camera_fps)
     elif config.figure is not None:
         motion = make_figure(FigureSpec(kind=config.figure, seed=config.seed,
-                                        from_rest=config.from_rest), fps=config.fps)
+                                        from_rest=config.from_rest), fps=config.camera_fps)
     else:
         raise BadInput("give a figure or a motion file")
     n_motion = len(motion.times_s)

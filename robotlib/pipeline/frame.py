@@ -131,8 +131,8 @@ def observe_log(path: Path, config: ImitationConfig) -> LoggedDemonstration:
         pts = load_robot("demonstrator").arm("right").points(demo_q[truthful])
         wrist[truthful] = pts["wrist"] - pts["shoulder"]
         dirs[truthful] = stick_directions(stick[truthful])
-    motion = ArmMotion(np.arange(n) / config.fps, dirs[:, 0], dirs[:, 1], str(path),
-                       config.fps, registration_frames=n_reg)
+    motion = ArmMotion(np.arange(n) / config.camera_fps, dirs[:, 0], dirs[:, 1], str(path),
+                       config.camera_fps, registration_frames=n_reg)
     demo = Demonstration(motion=motion, demo_q=demo_q, true_stick=stick, wrist_body_m=wrist,
                          drawing=drawing, performed=performed, has_truth=has_truth,
                          scripted=config.motion_path is None and config.figure is not None)

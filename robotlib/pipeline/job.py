@@ -142,7 +142,7 @@ def perceive(observations: Any, config: ImitationConfig, n_register: int,
             p = source.lost(obs) if obs.lost else source.perceive(obs)
             frames.append(p)
             if sink is not None and not obs.lost:
-                messages.write_frame(sink, obs, p, config.fps, names)
+                messages.write_frame(sink, obs, p, config.camera_fps, names)
             if progress is not None:
                 progress(obs.index + 1, n_frames)
     finally:
@@ -285,7 +285,7 @@ def config_record(config: ImitationConfig) -> dict[str, Any]:
             "motion": str(config.motion_path) if config.motion_path else None,
             "perception": config.perception, "robot": config.robot, "backend": config.backend,
             "inverse": config.inverse, "seed": config.seed, "noise_sigma": config.noise_sigma,
-            "inverse_workspace": workspace}
+            "fps": config.camera_fps, "inverse_workspace": workspace}
 
 
 def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: ImitationConfig
@@ -399,8 +399,8 @@ def finish(watched: Watched, config: ImitationConfig, out: Path,
                      total_s=None if t_start is None else time.perf_counter() - t_start)
     metrics = replace(metrics, timing=timing, replayed_from=source)
     if sink is not None:
-        messages.write_execution(sink, watched.demo.n_frames, config.fps, rep.targets,
-                                 rep.execution)
+        messages.write_execution(sink, watched.demo.n_frames, config.camera_fps,
+                                 rep.targets, rep.execution)
     m = metrics.to_json()
     title = (f"{config.name}: {config.perception} perception, {config.inverse} inverse, "
              f"{config.robot} on {config.backend}")
@@ -411,7 +411,7 @@ def finish(watched: Watched, config: ImitationConfig, out: Path,
     ex = rep.execution
     plots.plot_joints(out / "joints.png", rep.joints.names, rep.joints.q, rep.smoothed.q,
                       rep.targets.q, rep.targets.frames, rep.closed_form.q, ex.measured,
-                      rep.targets.frames[ex.step_target], title)
+                      rep.targets.frames[ex.step_target], title, config.camera_fps)
     metrics.write(out / "metrics.json")
     if not quiet:
         print(summary_table(m))

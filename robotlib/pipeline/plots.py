@@ -106,7 +106,7 @@ def plot_joints(path: Path, joint_names: tuple[str, ...], raw: NDArray[np.float6
                 smoothed: NDArray[np.float64], targets: NDArray[np.float64],
                 target_frames: NDArray[np.int64], closed_form: NDArray[np.float64],
                 measured: NDArray[np.float64], step_frames: NDArray[np.int64],
-                title: str) -> None:
+                title: str, fps: float) -> None:
     """Per joint: the inverse model's output, the closed form, the moving average, the
     targets, and the joints the robot reached (placed at the frame of the target it pursued)."""
     from matplotlib.figure import Figure
@@ -128,8 +128,8 @@ def plot_joints(path: Path, joint_names: tuple[str, ...], raw: NDArray[np.float6
         ax.grid(alpha=0.3)
     axes[0].legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), fontsize=8, ncol=5,
                    frameon=False)
-    axes[-1].set_xlabel("demonstration frame (15 fps); the robot's joints are shown at the "
-                        "frame of the target it was reaching")
+    axes[-1].set_xlabel(f"demonstration frame ({fps:g} fps); the robot's joints are shown at "
+                        "the frame of the target it was reaching")
     fig.suptitle(title, y=0.995)
     fig.tight_layout(rect=(0, 0, 1, 0.985))
     fig.savefig(path, dpi=100)
