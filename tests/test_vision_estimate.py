@@ -230,3 +230,21 @@ def test_registration_and_construction_errors_are_bad_input() -> None:
     nan = Marker((float("nan"), 1.0), 10.0)
     with pytest.raises(BadInput, match="finite"):
         est.estimate(Markers(nan, reg[0].elbow, reg[0].wrist, ("ok",) * 3))
+
+
+def test_the_branch_filter_follows_the_area_and_accumulates() -> None:
+    """`branch_step`: a blob the size the near root predicts moves belief to the near root, more
+    with every frame; with the roots far apart the belief does not leak to the other branch."""
+    from vision.depth_branch import branch_step
+
+    near = np.array([0.6, -0.8, 0.0])
+    far = np.array([-0.6, -0.8, 0.0])  # 73.7 deg apart: no switching between them
+    predicted = np.array([0.0, -1.0, 0.0])  # as close to one as to the other
+    t_near, t_far, reg_area, reg_range, sd = 0.9, 1.1, 100.0, 1.0, 0.5
+    area_near = reg_area * (reg_range / t_near) ** 2  # what the near root predicts
+    args = (t_near, t_far, area_near, reg_area, reg_range, sd, predicted, 10.0, 1.0, 10.0)
+    p1 = branch_step(0.5, 0.5, near, far, *args)
+    p2 = branch_step(*p1, near, far, *args)
+    assert 0.5 < p1[0] < p2[0] < 1.0 and abs(sum(p2) - 1.0) < 1e-12
+    no_area = (t_near, t_far, area_near, reg_area, reg_range, sd, predicted, 10.0, 0.0, 10.0)
+    assert branch_step(0.3, 0.7, near, far, *no_area) == pytest.approx((0.3, 0.7), abs=1e-3)

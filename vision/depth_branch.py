@@ -21,7 +21,6 @@ Evidence accumulates over frames, so a noisy area in one frame does not flip the
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,15 +47,6 @@ class BranchModel:
     motion_scale_deg: float = 10.0
 
 
-@dataclass(frozen=True)
-class AreaCue:
-    """What registration learnt of one marker's blob: its area, range and ln(area) spread."""
-
-    area_reg_px: float
-    range_reg: float
-    log_area_sd: float
-
-
 @njit(cache=True, nogil=True)
 def branch_step(p_near: float, p_far: float, near: NDArray[np.float64],
                 far: NDArray[np.float64], t_near: float, t_far: float, area_px: float,
@@ -66,7 +56,10 @@ def branch_step(p_near: float, p_far: float, near: NDArray[np.float64],
     """One step of the filter, compiled (the perspective method calls it every frame):
     P(near), P(far) before -> after this frame's evidence. ``near``/``far`` are the segment's
     unit directions on the two roots, ``t_near``/``t_far`` their ranges (ray parameters),
-    ``area_px`` the far-end marker's blob area; the rest is `AreaCue` and `BranchModel`."""
+    ``area_px`` the far-end marker's blob area; ``area_reg_px``, ``range_reg`` and
+    ``log_area_sd`` what registration learnt of that marker (its area, range and ln(area)
+    spread), and the rest the `BranchModel`. P(near), P(far) are 0.5, 0.5 at the start and
+    after a miss."""
     sep = angle_deg(near, far)
     p_sw = min(0.5, 0.5 * math.exp(-0.5 * (sep / switch_scale_deg) ** 2) + 1e-4)
     keep = 1.0 - p_sw
@@ -95,25 +88,3 @@ def branch_step(p_near: float, p_far: float, near: NDArray[np.float64],
     total = q0 + q1
     return q0 / total, q1 / total
 
-
-def branch_posterior(prior: NDArray[np.float64] | None, candidates: Sequence[NDArray[np.float64]],
-                     ranges: Sequence[float], area_px: float, cue: AreaCue,
-                     predicted: NDArray[np.float64], model: BranchModel) -> NDArray[np.float64]:
-    """One step of the filter: P(near), P(far) after this frame's evidence (`branch_step`).
-
-    Parameters
-    ----------
-    prior : the last posterior (2,), or None at the start or after a miss (then 50/50).
-    candidates : the segment's unit directions on the near and the far root, each (3,).
-    ranges : the distances from the camera to the near and far root (ray parameters).
-    area_px : the far-end marker's blob area in this frame.
-    cue : the marker's registered area, range and ln(area) spread.
-    predicted : the direction extrapolated from the last two frames (3,).
-    """
-    p0, p1 = (0.5, 0.5) if prior is None else (float(prior[0]), float(prior[1]))
-    near, far = (np.asarray(c, dtype=float) for c in candidates)
-    q = branch_step(p0, p1, near, far, float(ranges[0]), float(ranges[1]), float(area_px),
-                    cue.area_reg_px, cue.range_reg, cue.log_area_sd,
-                    np.asarray(predicted, dtype=float), model.switch_scale_deg,
-                    model.area_weight, model.motion_scale_deg)
-    return np.array(q)
