@@ -84,3 +84,13 @@ def test_the_oracle_registers_then_gives_the_truth() -> None:
     np.testing.assert_array_equal(got[4].stick, s)
     with pytest.raises(BadInput, match="ground truth"):
         src.perceive(Observation(5, ""))
+
+
+def test_a_gap_is_bridged_over_the_same_time_at_any_camera_rate() -> None:
+    """At 30 fps a gap of up to 0.2 s is six frames, and the job bridges six (as three at 15)."""
+    from robotlib.pipeline.stick_figure import max_gap_frames
+
+    assert max_gap_frames(15.0) == MAX_GAP_FRAMES and max_gap_frames(30.0) == 2 * MAX_GAP_FRAMES
+    frames, _ = _frames(12, set(range(3, 9)))
+    assert bridge_gaps(frames, max_gap_frames(30.0))[5].status == "interpolated"
+    assert bridge_gaps(frames, max_gap_frames(15.0))[5].status == "missing"

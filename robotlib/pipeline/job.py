@@ -65,7 +65,7 @@ from robotlib.pipeline.records import (
 )
 from robotlib.pipeline.records import Targets as TargetPoints
 from robotlib.pipeline.smooth import WINDOW
-from robotlib.pipeline.stick_figure import SOURCES, bridge_gaps
+from robotlib.pipeline.stick_figure import SOURCES, bridge_gaps, max_gap_frames
 from robotlib.pipeline.targets import postprocess
 from robotlib.robots import load_robot
 from vision.colour_table import ColourTable
@@ -149,7 +149,8 @@ def perceive(observations: Any, config: ImitationConfig, n_register: int,
         gc.unfreeze()
     finder = getattr(source, "finder", None)
     tracking = finder.counts.as_dict() if finder is not None else None
-    return Perception(bridge_gaps(frames), tracking, source.segment_lengths())
+    return Perception(bridge_gaps(frames, max_gap_frames(config.camera_fps)), tracking,
+                      source.segment_lengths())
 
 
 def watch(config: ImitationConfig, sink: messages.Sink | None = None,

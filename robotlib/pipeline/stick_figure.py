@@ -47,8 +47,20 @@ from vision.orthographic import OrthographicEstimator
 from vision.perspective import PerspectiveEstimator
 from vision.stick_figure import direction_to_rq, stick_directions
 
-#: Longest run of frames without a figure that `bridge_gaps` fills (at 15 fps: 0.2 s).
+#: Longest run of frames without a figure that `bridge_gaps` fills, at the thesis's 15 fps.
 MAX_GAP_FRAMES = 3
+#: The same span in time, for other camera rates (`max_gap_frames`).
+MAX_GAP_S = MAX_GAP_FRAMES / 15.0
+
+
+def max_gap_frames(fps: float) -> int:
+    """The longest gap `bridge_gaps` fills at a camera rate: `MAX_GAP_S` in frames (3 at 15
+    fps, 6 at 30).
+
+    >>> max_gap_frames(15.0), max_gap_frames(30.0)
+    (3, 6)
+    """
+    return int(round(MAX_GAP_S * fps))
 
 #: Frames `bridge_gaps` neither fills nor bridges across: the registration, and frames a
 #: damaged log lost (no truth there to measure a filled figure against).
