@@ -59,3 +59,14 @@ def test_bad_paths():
     with pytest.raises(BadInput, match=r"\(N, 2\)"):
         classify_path(np.zeros((5, 3)))
     assert classify_path(np.r_[CIRCLE, [[np.nan, np.nan]]]) == "circle"  # NaN rows dropped
+
+
+def test_loop_shape_error_frees_a_closed_figures_start_only():
+    from robotlib.pipeline.drawing import loop_shape_error
+
+    later = np.roll(CIRCLE[:-1], 13, axis=0)  # the same circle begun 60 degrees on
+    assert shape_error(CIRCLE, later) > 0.5  # DESIGN's metric counts the start
+    assert loop_shape_error(CIRCLE, later) < 0.05
+    assert loop_shape_error(CIRCLE, later[::-1]) < 0.05  # either way round
+    assert loop_shape_error(CIRCLE, CIRCLE * [1.0, 0.5]) > 0.2  # a squashed circle stays wrong
+    assert loop_shape_error(HLINE, HLINE) is None  # an open reference has no loop

@@ -66,6 +66,7 @@ METRICS: dict[str, tuple[str, ...]] = {
     "drawing_shape_error": ("drawing", "shape_error"),
     "drawing_perceived_shape_error": ("drawing", "perceived_shape_error"),
     "drawing_plan_shape_error": ("drawing", "plan_shape_error"),
+    "drawing_loop_shape_error": ("drawing", "loop_shape_error"),
     "drawing_closure": ("drawing", "closure"),
     "drawing_demo_closure": ("drawing", "demo_closure"),
     "drawing_inked_fraction": ("drawing", "inked_fraction"),

@@ -28,7 +28,7 @@ SUMMARISED = (
     "perception_overall_mean_deg", "perception_upper_mean_deg", "perception_lower_mean_deg",
     "reproduction_overall_mean_deg", "reproduction_upper_mean_deg",
     "reproduction_lower_mean_deg", "inverse_joint_rms_deg", "drawing_shape_error",
-    "drawing_perceived_shape_error", "drawing_plan_shape_error",
+    "drawing_perceived_shape_error", "drawing_plan_shape_error", "drawing_loop_shape_error",
     "drawing_closure", "drawing_inked_fraction", "cell_s",
 )
 UNRECOGNISED = "(none)"

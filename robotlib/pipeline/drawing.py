@@ -12,7 +12,8 @@ hand path is projected on its board by keeping (y, z). On the board the coordina
 - `shape_error`: resample both paths by arc length to 100 points, centre each and scale it to
   unit RMS radius (rotation is not removed: a horizontal line must stay horizontal), then take
   the RMS point distance. 0 means the same shape. A path traced the other way round has the
-  same shape, so the smaller of the two traversal directions counts.
+  same shape, so the smaller of the two traversal directions counts. `loop_shape_error`, beside
+  it, frees the start of a closed drawing.
 - `classify_path`: ``hline``, ``vline``, ``circle`` or ``other`` from the principal axes, the
   closure and the spread of the radius.
 - `closure`: the start-end gap over the figure's size (its bounding-box diagonal).
@@ -88,6 +89,22 @@ def shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float:
     forward = np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1)))
     backward = np.sqrt(np.mean(np.sum((a - b[::-1]) ** 2, axis=1)))
     return float(min(forward, backward))
+
+
+def loop_shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float | None:
+    """`shape_error` with the start of a closed drawing free: for a closed ``path_a`` (closure
+    at most `CIRCLE_MAX_CLOSURE`) the least over every start point of ``path_b``, taken round
+    it either way; None for an open ``path_a``. Beside `shape_error`, which counts a closed
+    figure begun elsewhere as a different shape, it tells a mis-cut start from a mis-drawn
+    shape (not DESIGN.md §8's metric: a diagnostic)."""
+    if closure(path_a) > CIRCLE_MAX_CLOSURE:
+        return None
+    a, b = normalise(path_a), normalise(path_b)
+    best = np.inf
+    for c in (b, b[::-1]):
+        for k in range(len(c)):
+            best = min(best, float(np.mean(np.sum((a - np.roll(c, k, axis=0)) ** 2, axis=1))))
+    return float(np.sqrt(best))
 
 
 def closure(path: ArrayLike) -> float:
@@ -171,6 +188,8 @@ class Drawing:
     # planned path on the board (execution)
     perceived_shape_error: float | None = None
     plan_shape_error: float | None = None
+    # `loop_shape_error`: a closed demonstrated drawing's shape error with its start free
+    loop_shape_error: float | None = None
 
 
 def path_length(uv: NDArray[np.float64]) -> float:
@@ -237,7 +256,8 @@ def compare(demo_uv: NDArray[np.float64] | None, robot_uv: NDArray[np.float64],
                        classify_path(robot_uv), closure(robot_uv), None, inked, pen)
     return Drawing(demo_uv, robot_uv, strokes, planned, source, shape_error(demo_uv, robot_uv),
                    classify_path(demo_uv), classify_path(robot_uv), closure(robot_uv),
-                   closure(demo_uv), inked, pen)
+                   closure(demo_uv), inked, pen,
+                   loop_shape_error=loop_shape_error(demo_uv, robot_uv))
 
 
 def shape_error_or_none(path_a: ArrayLike | None, path_b: ArrayLike | None) -> float | None:
