@@ -176,7 +176,8 @@ class MarkerFinder:
         return MarkerObservation(found, m, StageTimes(t1 - t0, t2 - t1, t3 - t2))
 
     def find(self, frame: YUV422Frame, full: bool = False) -> MarkerObservation:
-        """The frame's class image (when classified whole), blobs and markers, timed."""
+        """The frame's blobs and markers, timed: from the tracked windows, or from the whole
+        frame (``full``, or when the tracker cannot vouch for its windows)."""
         t0 = time.perf_counter()
         if self.tracker is None:
             reason = OFF
