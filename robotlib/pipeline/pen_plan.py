@@ -29,7 +29,10 @@ from robotlib.pipeline.records import Targets
 from robotlib.robots import Arm
 from vision.errors import BadInput
 
-TRACE_STEP_M = 0.004
+# Between two targets the joints move on their own, so the pen strays from the stroke's
+# chord; at 4 mm the ink zigzagged at the targets' period, ~2 mm across a triangle's side
+# (a11_s1_t2: ink against plan 0.125, ink 9% longer than planned); at 2 mm 0.038, 2%.
+TRACE_STEP_M = 0.002
 MOVE_STEP_M = 0.01
 DESCENT_STEPS = 4
 CLEARANCE_M = 0.01
