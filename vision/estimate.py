@@ -147,16 +147,15 @@ class StickFigureEstimator(ABC):
         s, e, w = markers.shoulder, markers.elbow, markers.wrist  # JOINTS order
         if s is None or e is None or w is None:
             return None, markers.status
-        ms = (s, e, w)
         flags = []
         if markers.touching:
             flags.append(FLAG_TOUCHING)
         # per frame: plain floats and one small array each (this runs at the camera's rate)
-        uv = [x for m in ms for x in m.centre_px]
+        uv = [*s.centre_px, *e.centre_px, *w.centre_px]
         if not all(math.isfinite(x) for x in uv):
             raise BadInput("marker centres must be finite")
         pix = np.array(uv, dtype=float).reshape(3, 2)
-        areas = np.array([ms[0].area_px, ms[1].area_px, ms[2].area_px], dtype=float)
+        areas = np.array([s.area_px, e.area_px, w.area_px], dtype=float)
         dirs, flag = self._directions(pix, areas, reg)
         if flag:
             flags.append(flag)

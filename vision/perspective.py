@@ -16,7 +16,6 @@ the frame is flagged ``ray_missed``, and the branch belief is reset to 50/50.
 from __future__ import annotations
 
 import math
-from dataclasses import astuple
 
 import numpy as np
 from numba import njit
@@ -32,6 +31,7 @@ from vision.estimate import (
     float2,
     float3,
 )
+from vision.markers import OK, Marker, Markers
 
 # The per-frame step's packed inputs (one float array each: a compiled call's arguments cost
 # time, so the step gets few): the camera, the registration with the filter's parameters, and
@@ -131,7 +131,7 @@ def _frame_step(pix: NDArray[np.float64], areas: NDArray[np.float64], cam: NDArr
             t_near, t_far = -b - root, -b + root
             if t_near > 0:  # both roots in front of the camera
                 n_roots = 2
-            t = t_far if t_far > 0 else max(t_far, 1e-9)
+            t = max(t_far, 1e-9)  # the far root, or just ahead of the camera
         if n_roots == 2:
             if not (_unit_into(c + t_near * ray - parent, cand[0])
                     and _unit_into(c + t_far * ray - parent, cand[1])):
@@ -161,16 +161,12 @@ def _frame_step(pix: NDArray[np.float64], areas: NDArray[np.float64], cam: NDArr
 
 def warm_up() -> None:
     """Compile `_frame_step` (or load it from numba's cache, some milliseconds) now, so that
-    the first frame after registration does not pay for it: one step on a camera at the origin
-    looking along +x, the arm stretched out to the right."""
-    cam = Camera.looking_forward(8, 8, 60.0, 60.0)
-    est = PerspectiveEstimator(cam, n_register=1)
-    est._reg = np.array([0.5, 0.5, 1.0, 4.0, 4.0, 4.0, 1.0, 1.1, 1.2, 0.1, 0.1, 0.1,
-                         *astuple(est.branch_model)])
-    est._state[ST_HISTORY:ST_HISTORY + 6] = [0.0, -1.0, 0.0, 0.0, -1.0, 0.0]
-    est._state[ST_N_HISTORY] = 1
-    _frame_step(np.array([[3.5, 3.5], [1.5, 3.5], [0.5, 3.5]]), np.full(3, 4.0), est._cam,
-                est._reg, est._state, np.empty((2, 3)))
+    the first frame after registration does not pay for it: one registration and one frame
+    on a small camera, the arm stretched out to the right."""
+    arm = Markers(Marker((3.5, 3.5), 4.0), Marker((1.5, 3.5), 4.0), Marker((0.5, 3.5), 4.0),
+                  (OK, OK, OK))
+    est = PerspectiveEstimator(Camera.looking_forward(8, 8, 60.0, 60.0), n_register=1)
+    est.register([arm]).estimate(arm)
 
 
 class PerspectiveEstimator(StickFigureEstimator):

@@ -49,11 +49,11 @@ def direction_to_rq(d: ArrayLike) -> NDArray[np.float64]:
     return np.stack([r, q], axis=-1)
 
 
-def _segment_rq(d: NDArray[np.float64]) -> tuple[float, float]:
+def _segment_rq(d: ArrayLike) -> tuple[float, float]:
     """`direction_to_rq` of one direction (3,), in plain floats: the same operations (the norm
     summed in the same order) with the C library's atan2 and asin, in a fraction of the
     calls (within an ulp of NumPy's)."""
-    x, y, z = (float(v) for v in np.asarray(d, dtype=float).reshape(3).tolist())
+    x, y, z = np.asarray(d, dtype=float).reshape(3).tolist()
     n = math.sqrt((x * x + y * y) + z * z)
     if n == 0 or not math.isfinite(x + y + z):
         raise ValueError("a stick-figure segment needs a finite, non-zero direction")
@@ -124,8 +124,7 @@ class StickFigure:
 
     @classmethod
     def from_directions(cls, upper: ArrayLike, lower: ArrayLike) -> StickFigure:
-        return cls(*_segment_rq(np.asarray(upper, dtype=float)),
-                   *_segment_rq(np.asarray(lower, dtype=float)))
+        return cls(*_segment_rq(upper), *_segment_rq(lower))
 
     def as_array(self) -> NDArray[np.float64]:
         return np.array([self.r1, self.q1, self.r2, self.q2])

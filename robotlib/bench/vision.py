@@ -375,7 +375,8 @@ def tracking_robustness(table: ColourTable, seed: int = 0) -> dict[str, Any]:
     for name, frames in cases.items():
         finder = MarkerFinder(table)
         tracked = [finder.find(f, full=i < n_reg) for i, f in enumerate(frames)]
-        whole = [MarkerFinder(table, track=False).find(f) for f in frames]
+        whole_frame = MarkerFinder(table, track=False)  # every frame classified whole
+        whole = [whole_frame.find(f) for f in frames]
         out[name] = {**finder.counts.as_dict(), "wrong_markers": sum(
             a.markers != b.markers for a, b in zip(tracked, whole, strict=True))}
         if name == "elbow_hidden_5":

@@ -176,7 +176,8 @@ def watch(config: ImitationConfig, sink: messages.Sink | None = None,
             rendered.append(obs)
             if progress is not None:
                 progress(obs.index + 1, demo.n_frames)
-        observations, progress = rendered, None
+        observations = rendered
+        progress = None  # the bar followed the rendering; perception takes a blink after it
     perception = perceive(observations, config, demo.registration_frames, table,
                           sink if with_frames else None, progress, demo.n_frames)
     return Watched(demo, perception, clock.seconds, watch_s=time.perf_counter() - t0)

@@ -157,7 +157,7 @@ class MarkerFinder:
         t0 = time.perf_counter()
         data = frame.data
         n = label_frame(data, self.table.lut, self.table.bits, self._classes, self._comps)
-        while n < 0:  # more components than room (a storm of noise): make room, once more
+        if n < 0:  # more components than room (a storm of noise): room for one per pixel
             self._comps = np.zeros((data.shape[0] * data.shape[1], 12), dtype=np.int64)
             n = label_frame(data, self.table.lut, self.table.bits, self._classes, self._comps)
         t1 = time.perf_counter()
