@@ -70,3 +70,40 @@ def test_loop_shape_error_frees_a_closed_figures_start_only():
     assert loop_shape_error(CIRCLE, later[::-1]) < 0.05  # either way round
     assert loop_shape_error(CIRCLE, CIRCLE * [1.0, 0.5]) > 0.2  # a squashed circle stays wrong
     assert loop_shape_error(HLINE, HLINE) is None  # an open reference has no loop
+
+
+def test_the_pen_up_move_between_strokes_is_not_drawn():
+    from robotlib.pipeline.drawing import joined
+
+    s = np.linspace(-0.1, 0.1, 30)
+    first, second = np.c_[s, s], np.c_[s, -s][::-1]  # an X: "/" then "\" from its top
+    cross = joined((first, second))
+    assert np.isnan(cross[30]).all() and len(cross) == 61
+    # the same two strokes, joined by the hand's move through the air (up the side, round)
+    air = np.c_[np.full(20, 0.1) + 0.05 * np.sin(np.linspace(0, np.pi, 20)),
+                np.linspace(0.1, -0.1, 20)]
+    through_air = np.r_[first, air, second]
+    assert shape_error(cross, np.r_[first, second]) > 0.1  # a chord drawn between the strokes
+    assert shape_error(cross, joined((first * 2.0, second * 2.0))) < 1e-9
+    assert shape_error(cross, through_air) > 0.1
+    # strokes that meet end to start are one path: splitting it loses no length
+    assert shape_error(joined((first, air, second)), through_air) < 1e-9
+    with pytest.raises(BadInput, match="at least two"):  # one point is no drawing
+        shape_error(joined((first[:1],)), cross)
+
+
+def test_a_scripted_cross_is_compared_by_its_two_strokes():
+    from robotlib.pipeline.config import ImitationConfig
+    from robotlib.pipeline.demonstration import demonstration
+    from robotlib.pipeline.drawing import reference_drawing, resample_by_arc_length
+
+    demo = demonstration(ImitationConfig(figure="cross"))
+    uv, _ = reference_drawing(demo)
+    gaps = np.isnan(uv[:, 0])
+    assert gaps.sum() == len(uv) - demo.drawing.sum() > 0  # the pen-up frames, and no others
+    assert not gaps[0] and not gaps[-1]
+    # the gap has no length: resampled, no point lies between the strokes' ends
+    ends = uv[np.flatnonzero(gaps)[[0, -1]] + [-1, 1]]
+    between = resample_by_arc_length(uv)
+    mid = 0.5 * (ends[0] + ends[1])
+    assert np.min(np.linalg.norm(between - mid, axis=1)) > 0.2 * np.linalg.norm(ends[1] - ends[0])

@@ -16,7 +16,7 @@ From a demonstrator's hand path (the wrist relative to the shoulder, body frame,
 
 from robotlib.gesture.clean import clean_strokes, densify, ellipse_points
 from robotlib.gesture.plane import DrawingPlane, fit_plane, frontal_plane, plane_with_normal
-from robotlib.gesture.read import hand_path, read_gesture
+from robotlib.gesture.read import hand_path, pen_down_strokes, read_gesture
 from robotlib.gesture.recognise import recognise_path, recognise_strokes
 from robotlib.gesture.records import (
     KINDS,
@@ -62,6 +62,7 @@ __all__ = [
     "hand_path",
     "place_in_region",
     "plane_with_normal",
+    "pen_down_strokes",
     "read_gesture",
     "recognise_path",
     "recognise_strokes",

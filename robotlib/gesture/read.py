@@ -75,3 +75,18 @@ def read_gesture(path_m: ArrayLike) -> GestureReading:
         if figure.kind != "other":
             best = GestureReading(part, part.plane, part.plane.project(drawing), figure)
     return best
+
+
+def pen_down_strokes(reading: GestureReading) -> tuple[NDArray[np.float64], ...]:
+    """The drawing part's path as pen-down strokes: the reading's strokes merged where one
+    starts where the last ended (a polygon's sides, a wave's sweeps), split across a pen-up
+    move (frames between two strokes)."""
+    part, uv = reading.part, reading.path_uv_m
+    runs: list[list[int]] = []
+    for a, b in part.strokes or ((part.first, part.last),):
+        if runs and a <= runs[-1][1] + 1:
+            runs[-1][1] = max(runs[-1][1], b)
+        else:
+            runs.append([a, b])
+    strokes = tuple(uv[a - part.first:b - part.first + 1] for a, b in runs)
+    return tuple(s for s in strokes if len(s) >= 2) or (uv,)

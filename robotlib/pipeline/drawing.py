@@ -12,8 +12,11 @@ hand path is projected on its board by keeping (y, z). On the board the coordina
 - `shape_error`: resample both paths by arc length to 100 points, centre each and scale it to
   unit RMS radius (rotation is not removed: a horizontal line must stay horizontal), then take
   the RMS point distance. 0 means the same shape. A path traced the other way round has the
-  same shape, so the smaller of the two traversal directions counts. `loop_shape_error`, beside
-  it, frees the start of a closed drawing.
+  same shape, so the smaller of the two traversal directions counts. Only pen-down strokes are
+  drawings: a NaN row separates two strokes, and the pen-up move between them has no length
+  (a cross's ink is its two strokes, and so is the demonstrated cross, without the hand's move
+  through the air between them). `loop_shape_error`, beside it, frees the start of a closed
+  drawing.
 - `classify_path`: ``hline``, ``vline``, ``circle`` or ``other`` from the principal axes, the
   closure and the spread of the radius.
 - `closure`: the start-end gap over the figure's size (its bounding-box diagonal).
@@ -32,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robotlib.backends.world import BoardPose, PenTrace, runs
-from robotlib.gesture import read_gesture, recognise_strokes
+from robotlib.gesture import pen_down_strokes, read_gesture, recognise_strokes
 from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
 from robotlib.pipeline.config import ImitationConfig
@@ -65,14 +68,27 @@ def _clean(path: ArrayLike, what: str) -> NDArray[np.float64]:
 
 
 def resample_by_arc_length(path: ArrayLike, n: int = RESAMPLE_POINTS) -> NDArray[np.float64]:
-    """A path (N, 2) resampled to n points equally spaced along its length."""
-    p = _clean(path, "resample")
+    """A path (N, 2) resampled to n points equally spaced along its length. NaN rows separate
+    pen-down strokes: the pen-up move between two strokes has no length (it is not drawn)."""
+    p = np.asarray(path, dtype=float)
+    _clean(p, "resample")
+    finite = np.all(np.isfinite(p), axis=1)
+    p, finite = p[np.argmax(finite):], finite[np.argmax(finite):]
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+    seg = np.where(np.isfinite(seg), seg, 0.0)[finite[1:]]  # a step into a NaN row: none
+    p = p[finite]
     s = np.concatenate([[0.0], np.cumsum(seg)])
     if s[-1] == 0:
         return np.repeat(p[:1], n, axis=0)
     t = np.linspace(0.0, s[-1], n)
     return np.stack([np.interp(t, s, p[:, 0]), np.interp(t, s, p[:, 1])], axis=-1)
+
+
+def joined(strokes: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
+    """Strokes (each (K, 2)) as one board path with a NaN row between strokes."""
+    gap = np.full((1, 2), np.nan)
+    parts = [x for s in strokes for x in (gap, np.asarray(s, dtype=float))][1:]
+    return np.concatenate(parts) if parts else np.zeros((0, 2))
 
 
 def normalise(path: ArrayLike) -> NDArray[np.float64]:
@@ -244,7 +260,9 @@ def compare(demo_uv: NDArray[np.float64] | None, robot_uv: NDArray[np.float64],
             planned_uv: NDArray[np.float64] | None = None, source: str = INK,
             pen: PenStats | None = None) -> Drawing:
     """The drawings compared (see the module doc). A robot that left no ink (or less than two
-    points of it) has drawn nothing: class "other", no shape error."""
+    points of it) has drawn nothing: class "other", no shape error. The shape errors measure
+    the ink's ``strokes`` (``robot_uv`` when none are given) with the pen lifted between them,
+    and ``demo_uv``'s NaN rows separate the demonstrated pen-down strokes."""
     planned = np.zeros((0, 2)) if planned_uv is None else planned_uv
     inked = None if pen is None else pen.inked_fraction
     if len(robot_uv) < 2:
@@ -254,10 +272,11 @@ def compare(demo_uv: NDArray[np.float64] | None, robot_uv: NDArray[np.float64],
     if demo_uv is None:
         return Drawing(None, robot_uv, strokes, planned, source, None, None,
                        classify_path(robot_uv), closure(robot_uv), None, inked, pen)
-    return Drawing(demo_uv, robot_uv, strokes, planned, source, shape_error(demo_uv, robot_uv),
+    drawn = joined(strokes) if strokes else robot_uv
+    return Drawing(demo_uv, robot_uv, strokes, planned, source, shape_error(demo_uv, drawn),
                    classify_path(demo_uv), classify_path(robot_uv), closure(robot_uv),
                    closure(demo_uv), inked, pen,
-                   loop_shape_error=loop_shape_error(demo_uv, robot_uv))
+                   loop_shape_error=loop_shape_error(demo_uv, drawn))
 
 
 def shape_error_or_none(path_a: ArrayLike | None, path_b: ArrayLike | None) -> float | None:
@@ -273,11 +292,18 @@ def shape_error_or_none(path_a: ArrayLike | None, path_b: ArrayLike | None) -> f
 def reference_drawing(demo: Demonstration) -> tuple[NDArray[np.float64] | None, str | None]:
     """The demonstrated drawing the robot's is compared with, on the demonstrator's board or
     drawing plane, and what it is: a script's drawing frames (its truth), or the drawing part
-    read from a recording's true hand path (`robotlib.gesture`); None without ground truth."""
+    read from a recording's true hand path (`robotlib.gesture`); None without ground truth.
+    NaN rows separate its pen-down strokes: a cross's pen-up move is not part of the drawing."""
     if not demo.has_truth:
         return None, None
     if demo.scripted:
-        return board_uv(demo.wrist_body_m[demo.drawing]), "the script's drawing frames"
+        frames = np.flatnonzero(demo.drawing)
+        if not frames.size:
+            return board_uv(demo.wrist_body_m[demo.drawing]), "the script's drawing frames"
+        span = slice(frames[0], frames[-1] + 1)
+        uv = board_uv(demo.wrist_body_m[span])
+        uv[~demo.drawing[span]] = np.nan
+        return uv, "the script's drawing frames"
     path = demo.wrist_body_m.copy()
     path[~demo.performed] = np.nan
     try:
@@ -286,8 +312,9 @@ def reference_drawing(demo: Demonstration) -> tuple[NDArray[np.float64] | None, 
         return board_uv(demo.wrist_body_m[demo.performed]), "every performed frame (no " \
             "drawing part could be read from the true hand path)"
     part = reading.part
-    return reading.path_uv_m, (f"the drawing part read from the true hand path (frames "
-                               f"{part.first}-{part.last}) on its fitted plane")
+    return joined(pen_down_strokes(reading)), (
+        f"the drawing part read from the true hand path (frames {part.first}-{part.last}, "
+        f"pen-down strokes) on its fitted plane")
 
 
 def ink_figure(strokes: tuple[NDArray[np.float64], ...]) -> dict[str, object] | None:

@@ -30,7 +30,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.backends.world import BoardPose
-from robotlib.gesture import GestureReading, Placement, Region, place_in_region, read_gesture
+from robotlib.gesture import (
+    GestureReading,
+    Placement,
+    Region,
+    pen_down_strokes,
+    place_in_region,
+    read_gesture,
+)
 from robotlib.pipeline.config import FIGURE, PATH
 from robotlib.pipeline.pen_plan import PenPlan, lift_height, plan_pen
 from robotlib.pipeline.pen_reach import comfortable_region
@@ -62,21 +69,6 @@ def hand_path(sticks: NDArray[np.float64], lengths: tuple[float, float] | None
     scale = ARM_LENGTH_M / (l1 + l2)
     d = stick_directions(s)
     return np.asarray(scale * (l1 * d[:, 0] + l2 * d[:, 1]))
-
-
-def path_strokes(reading: GestureReading) -> tuple[NDArray[np.float64], ...]:
-    """The drawing part's path as pen-down strokes: the reading's strokes merged where one
-    starts where the last ended (a polygon's sides, a wave's sweeps), split across a pen-up
-    move (frames between two strokes)."""
-    part, uv = reading.part, reading.path_uv_m
-    runs: list[list[int]] = []
-    for a, b in part.strokes or ((part.first, part.last),):
-        if runs and a <= runs[-1][1] + 1:
-            runs[-1][1] = max(runs[-1][1], b)
-        else:
-            runs.append([a, b])
-    strokes = tuple(uv[a - part.first:b - part.first + 1] for a, b in runs)
-    return tuple(s for s in strokes if len(s) >= 2) or (uv,)
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,7 +110,7 @@ def plan_goal(arm: Arm, level: str, sticks: NDArray[np.float64],
     if level == FIGURE and reading.figure.kind != "other":
         strokes, drawn_from = tuple(reading.figure.strokes), FIGURE
     else:
-        strokes, drawn_from = path_strokes(reading), PATH
+        strokes, drawn_from = pen_down_strokes(reading), PATH
     region = comfortable_region(arm.robot.name, board, lift_height(arm))
     placement = place_in_region(strokes, region, REGION_MARGIN_M)
     pen = plan_pen(arm, board, placement.strokes)

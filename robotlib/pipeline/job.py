@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from robotlib.backends.scene import default_scene
 from robotlib.backends.world import BoardPose
+from robotlib.gesture import pen_down_strokes
 from robotlib.log import LogReader, LogWriter, Recovery
 from robotlib.models import load_colour_table
 from robotlib.pipeline import messages, plots
@@ -38,6 +39,7 @@ from robotlib.pipeline.drawing import (
     Drawing,
     compare,
     ink_figure,
+    joined,
     reference_drawing,
     robot_drawing,
     shape_error_or_none,
@@ -279,8 +281,9 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
                    demo_figure=None if reading is None else reading.figure.as_dict(),
                    robot_figure=ink_figure(strokes),
                    perceived_shape_error=shape_error_or_none(
-                       demo_uv, None if reading is None else reading.path_uv_m),
-                   plan_shape_error=shape_error_or_none(planned, path),
+                       demo_uv, None if reading is None else joined(pen_down_strokes(reading))),
+                   plan_shape_error=shape_error_or_none(planned, joined(strokes) if strokes
+                                                        else path),
                    true_figure=true_figure(watched.demo, config), reference=reference)
 
 
