@@ -107,3 +107,17 @@ def test_a_scripted_cross_is_compared_by_its_two_strokes():
     between = resample_by_arc_length(uv)
     mid = 0.5 * (ends[0] + ends[1])
     assert np.min(np.linalg.norm(between - mid, axis=1)) > 0.2 * np.linalg.norm(ends[1] - ends[0])
+
+
+def test_strokes_are_matched_stroke_by_stroke():
+    """Two crosses whose strokes differ in length by a few percent: no resampled point falls
+    at one's first stroke's end and at the other's second stroke's start."""
+    from robotlib.pipeline.drawing import joined, resample_by_arc_length
+
+    s = np.linspace(-0.1, 0.1, 30)
+    first, second = np.c_[s, s], np.c_[s, -s][::-1]
+    longer = np.r_[first, [[0.106, 0.106]]]  # the first stroke drawn on by 6 mm
+    reference, ink = joined((first, second)), joined((longer, second))
+    assert shape_error(reference, ink) < 0.05
+    a, b = resample_by_arc_length(reference), resample_by_arc_length(ink)
+    assert np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))) > 0.01  # one sample jumps strokes

@@ -109,3 +109,62 @@ def test_trimming_keeps_a_figure_of_three_points():
     a, b = _trim(np.array([0.001, 0.2, 0.001, 0.001]), np.ones(4, dtype=bool))
     assert b - a == 2  # every step "droppable", still two steps (three frames) are kept
     assert drawing_speed(np.array([0.01] * 8 + [0.2, 0.2])) == 0.2  # pace of most of the path
+
+
+def _candidate(first, last, cost):
+    from robotlib.gesture.models import Hypothesis
+    from robotlib.gesture.records import FreeFit
+
+    return Hypothesis("circle", "cw", None, first, last, cost, cost, 1.0,
+                      FreeFit(np.zeros((3, 2))), ((first, last),))
+
+
+def _context(n, tau=0.05):
+    from robotlib.gesture.models import Context
+    from robotlib.gesture.pieces import PathMeasure
+
+    measure = PathMeasure(np.zeros((n, 2)), np.zeros(n), np.full(n - 1, 0.01), tau, 2 * tau)
+    return Context(measure, None, np.zeros((n, n)), np.zeros(n))  # type: ignore[arg-type]
+
+
+def test_a_closed_figures_span_is_the_mean_over_splits_of_like_cost():
+    from robotlib.gesture.models import boundary_span, span_temperature
+
+    ctx = _context(40)
+    t = span_temperature(ctx)
+    tied = boundary_span(ctx, [_candidate(10, 30, 1.0), _candidate(11, 30, 1.0)])
+    assert tied is not None and tied.span == pytest.approx((10.5, 30.0))
+    assert (tied.first, tied.last) == (10, 30)  # the cheapest split itself is kept
+    dearer = boundary_span(ctx, [_candidate(10, 30, 1.0), _candidate(12, 33, 1.0 + t)])
+    w = np.exp(-1.0)
+    assert dearer is not None and dearer.span == pytest.approx(
+        ((10 + 12 * w) / (1 + w), (30 + 33 * w) / (1 + w)))
+    # at the path's ends no split lies beyond: the span is not pulled inward
+    at_ends = boundary_span(ctx, [_candidate(0, 39, 1.0), _candidate(2, 37, 1.0)])
+    assert at_ends is not None and at_ends.span == (0.0, 39.0)
+    assert boundary_span(ctx, []) is None
+
+
+def test_a_circles_span_moves_little_with_the_noise():
+    """Where a circle from rest starts and ends is nearly free (the rise runs into it, the fall
+    out of it); under five draws of 4 mm noise its span stays within two frames (the cheapest
+    split's ends spread over three), and the drawing part's path starts and ends where the
+    span does."""
+    m, path = _demo("circle-cw")
+    rng = np.random.default_rng(4)
+    spans = []
+    for _ in range(5):
+        noisy = path + rng.normal(0.0, 0.004, path.shape)
+        r = read_gesture(noisy)
+        assert r.part.span is not None and r.figure.kind == "circle"
+        assert r.part.first <= r.part.span[0] < r.part.first + 1
+        assert r.part.last - 1 < r.part.span[1] <= r.part.last
+        for row, at in ((0, r.part.span[0]), (-1, r.part.span[1])):
+            end = [np.interp(at, np.arange(len(path)), noisy[:, c]) for c in range(3)]
+            np.testing.assert_allclose(r.plane.project(np.array([end]))[0], r.path_uv_m[row],
+                                       atol=1e-9)
+        spans.append(r.part.span)
+    s = np.array(spans)
+    assert np.ptp(s, axis=0).max() <= 2.0
+    first, last = figure_frames(m)
+    assert np.abs(s - [first, last]).max() <= BOUNDARY_FRAMES

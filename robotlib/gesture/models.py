@@ -20,7 +20,7 @@ has a physical reading.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -93,6 +93,16 @@ MIN_EXPLAINED = 2.0 / 3.0
 OTHER_PRICE = 1.0
 OTHER_PARAMS = 4
 MIN_STEPS = 2  # a figure is at least three points
+# Where a closed figure starts and ends is nearly free: people draw a circle or a triangle on
+# past its start, and the approach runs into it, so splits a frame or two apart differ in cost
+# by less than a parameter's price, and the cheapest one jumps with the noise. The split is
+# instead the mean over the candidate splits, each weighted exp(-extra cost / temperature):
+# the temperature is the price of the split's own two parameters (first and last point), the
+# precision at which it is coded. Measured on the UTD clips' true and perceived hand paths, the
+# two readings' drawing parts then agree to a fraction of a frame (DESIGN.md §14; the issue 13
+# note gives the figures for 0.5, 1 and 2 parameters).
+SPAN_TEMPERATURE_PARAMS = 2.0
+SPAN_CUTOFF = 4.0  # candidates dearer than this many temperatures weigh under 2 %: not kept
 _POLYGON_CANDIDATES = 12  # the cheapest chains per polygon model that are checked exactly
 
 
@@ -109,6 +119,7 @@ class Hypothesis:
     explained : fraction (0..1) of the figure's path that the figure explains.
     geometry : the fitted primitive.
     strokes : point ranges (first, last) of the pen-down strokes inside the figure.
+    span : a closed figure's start and end as fractional points (`boundary_span`), or None.
     """
 
     kind: str
@@ -121,6 +132,7 @@ class Hypothesis:
     explained: float
     geometry: Geometry
     strokes: tuple[tuple[int, int], ...]
+    span: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -301,10 +313,10 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
 
 
 def fit_polygon(ctx: Context, corners: int) -> Hypothesis | None:
-    """The cheapest closed convex polygon with ``corners`` corners."""
+    """The cheapest closed convex polygon with ``corners`` corners (its span: `boundary_span`)."""
     kind = {3: "triangle", 4: "square"}[corners]
     mask = _closed(ctx, _candidates(ctx, corners), CLOSED_TURNS)
-    best: Hypothesis | None = None
+    found: list[Hypothesis] = []
     for pieces, merge in ((corners, False), (corners + 1, True)):
         chain, back = chain_costs(ctx.tables.line_cost, pieces)
         approx = np.where(mask, ctx.outside + chain, np.inf)
@@ -319,14 +331,37 @@ def fit_polygon(ctx: Context, corners: int) -> Hypothesis | None:
                 continue
             cost, v = exact
             fig = cost + 2 * corners * ctx.price
-            total = float(ctx.outside[a, b] + fig)
-            if best is None or total < best.cost_m:
-                area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1)
-                                          - np.roll(v[:, 0], -1) * v[:, 1]))
-                edges = tuple((breaks[i], breaks[i + 1]) for i in range(len(breaks) - 1))
-                best = Hypothesis(kind, "ccw" if area > 0 else "cw", corners, a, b, total, fig,
-                                  _explained(ctx, a, b, cost), PolygonFit(v), edges)
-    return best
+            area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1)
+                                      - np.roll(v[:, 0], -1) * v[:, 1]))
+            edges = tuple((breaks[i], breaks[i + 1]) for i in range(len(breaks) - 1))
+            found.append(Hypothesis(kind, "ccw" if area > 0 else "cw", corners, a, b,
+                                    float(ctx.outside[a, b] + fig), fig,
+                                    _explained(ctx, a, b, cost), PolygonFit(v), edges))
+    return boundary_span(ctx, found)
+
+
+def span_temperature(ctx: Context) -> float:
+    """The temperature of `boundary_span`, metres (`SPAN_TEMPERATURE_PARAMS` prices)."""
+    return SPAN_TEMPERATURE_PARAMS * ctx.price
+
+
+def boundary_span(ctx: Context, found: Sequence[Hypothesis]) -> Hypothesis | None:
+    """The cheapest of a closed model's candidate splits, with its ``span``: the mean first
+    and last point over the candidates, each weighted exp(-(cost - least) / temperature)
+    (`SPAN_TEMPERATURE_PARAMS`), over a range symmetric about the cheapest split."""
+    if not found:
+        return None
+    best = min(found, key=lambda h: h.cost_m)
+    # as far on either side of the cheapest split as the path reaches on both: a figure that
+    # starts at the path's first point is not pulled inward by the splits missing before it
+    room = (best.first, ctx.measure.n - 1 - best.last)
+    near = [h for h in found
+            if abs(h.first - best.first) <= room[0] and abs(h.last - best.last) <= room[1]]
+    cost = np.array([h.cost_m for h in near])
+    w = np.exp(-(cost - best.cost_m) / span_temperature(ctx))
+    ends = np.array([[h.first, h.last] for h in near], dtype=float)
+    first, last = (w @ ends) / w.sum()
+    return replace(best, span=(float(first), float(last)))
 
 
 def fit_cross(ctx: Context) -> Hypothesis | None:
@@ -493,12 +528,15 @@ def ellipse_cost(ctx: Context, first: int, last: int) -> tuple[float, Ellipse, N
 
 
 def fit_circle(ctx: Context) -> Hypothesis | None:
-    """The cheapest closed round figure (an ellipse, which keeps the demonstrated w:h)."""
+    """The cheapest closed round figure (an ellipse, which keeps the demonstrated w:h), with
+    its span (`boundary_span`)."""
     mask = _closed(ctx, _candidates(ctx, 5), CLOSED_TURNS)
-    best: Hypothesis | None = None
+    found: list[Hypothesis] = []
+    least = np.inf
+    cutoff = SPAN_CUTOFF * span_temperature(ctx)
     for a, b in zip(*np.nonzero(mask), strict=True):
         a, b = int(a), int(b)
-        if best is not None and ctx.outside[a, b] + 6 * ctx.price >= best.cost_m:
+        if ctx.outside[a, b] + 6 * ctx.price >= least + cutoff:
             continue
         got = ellipse_cost(ctx, a, b)
         if got is None:
@@ -506,14 +544,16 @@ def fit_circle(ctx: Context) -> Hypothesis | None:
         cost, e, ang = got
         fig = cost + 6 * ctx.price
         total = float(ctx.outside[a, b] + fig)
-        if best is None or total < best.cost_m:
-            turn = float(ang[-1] - ang[0])
-            axis0 = e.rotation[:, 0]
-            geometry = EllipseFit(e.centre, e.semi_axes, float(np.arctan2(axis0[1], axis0[0])),
-                                  float(ang[0]), turn)
-            best = Hypothesis("circle", "ccw" if turn > 0 else "cw", None, a, b, total, fig,
-                              _explained(ctx, a, b, cost), geometry, ((a, b),))
-    return best
+        if total >= least + cutoff:
+            continue
+        least = min(least, total)
+        turn = float(ang[-1] - ang[0])
+        axis0 = e.rotation[:, 0]
+        geometry = EllipseFit(e.centre, e.semi_axes, float(np.arctan2(axis0[1], axis0[0])),
+                              float(ang[0]), turn)
+        found.append(Hypothesis("circle", "ccw" if turn > 0 else "cw", None, a, b, total, fig,
+                                _explained(ctx, a, b, cost), geometry, ((a, b),)))
+    return boundary_span(ctx, found)
 
 
 def fit_other(ctx: Context) -> Hypothesis | None:

@@ -57,7 +57,11 @@ def read_gesture(path_m: ArrayLike) -> GestureReading:
     points, frames = prepare_path(path_m)
     lo = int(np.searchsorted(frames, part.first))
     hi = int(np.searchsorted(frames, part.last))
-    drawing = points[lo:hi + 1]
+    drawing = points[lo:hi + 1].copy()
+    if part.span is not None:  # a closed figure starts and ends between frames
+        row = np.arange(len(points), dtype=float)
+        for k, at in ((0, part.span[0]), (-1, part.span[1])):
+            drawing[k] = [np.interp(at - frames[0], row, points[:, c]) for c in range(3)]
     step = np.linalg.norm(np.diff(drawing, axis=0), axis=1)
     weights = 0.5 * (np.concatenate([step, [0.0]]) + np.concatenate([[0.0], step])) + 1e-9
     best: GestureReading | None = None

@@ -171,6 +171,8 @@ class DrawingPart:
     plane : the plane the search measured the path in.
     cost_m : the description length of the whole path under the chosen explanation, metres.
     approach_m, retreat_m : path length of the rise from rest and of the return, metres.
+    span : where a closed figure starts and ends, in fractional frames, within first..last
+        (``models.boundary_span``); None for an open figure, whose ends are first and last.
     """
 
     first: int
@@ -181,6 +183,11 @@ class DrawingPart:
     cost_m: float
     approach_m: float
     retreat_m: float
+    span: tuple[float, float] | None = None
+
+    def ends(self) -> tuple[float, float]:
+        """Where the figure starts and ends, in (fractional) frames."""
+        return (float(self.first), float(self.last)) if self.span is None else self.span
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,7 +198,8 @@ class GestureReading:
     ----------
     part : the drawing part (frames).
     plane : the drawing plane fitted to the drawing part.
-    path_uv_m : (last - first + 1, 2) the drawing part's hand path on that plane.
+    path_uv_m : (last - first + 1, 2) the drawing part's hand path on that plane, frame by
+        frame, its first and last point where the figure starts and ends (``part.ends()``).
     figure : the recognised figure, with its segment in frames of the whole path.
     """
 

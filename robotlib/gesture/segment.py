@@ -118,8 +118,11 @@ def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: Drawin
 
 def _to_frames(h: Hypothesis, index: NDArray[np.intp]) -> Hypothesis:
     strokes = tuple((int(index[s]), int(index[e])) for s, e in h.strokes)
+    span = None if h.span is None else (
+        float(np.interp(h.span[0], np.arange(len(index)), index)),
+        float(np.interp(h.span[1], np.arange(len(index)), index)))
     return Hypothesis(h.kind, h.direction, h.corners, int(index[h.first]), int(index[h.last]),
-                      h.cost_m, h.figure_cost_m, h.explained, h.geometry, strokes)
+                      h.cost_m, h.figure_cost_m, h.explained, h.geometry, strokes, span)
 
 
 def _best(points: NDArray[np.float64], arc: NDArray[np.float64], plane: DrawingPlane,
@@ -218,10 +221,17 @@ def search_drawing(path_m: ArrayLike) -> tuple[DrawingPart, Hypothesis]:
             h = h2
             break
         h = h2
-    first, last = _trim_pauses(points, h.first, h.last)
-    strokes = tuple((max(s, first), min(e, last)) for s, e in h.strokes if e > first and s < last)
+    span = h.span
+    if span is None:
+        first, last = _trim_pauses(points, h.first, h.last)
+    else:  # a closed figure: its frames enclose its span, which weighed the pauses already
+        first, last = int(np.floor(span[0])), int(np.ceil(span[1]))
+    strokes = [(max(s, first), min(e, last)) for s, e in h.strokes if e > first and s < last]
+    if span is not None and strokes:  # the figure's strokes run to its ends
+        strokes[0], strokes[-1] = (first, strokes[0][1]), (strokes[-1][0], last)
     off = int(frames[0])
     part = DrawingPart(first + off, last + off, tuple((s + off, e + off) for s, e in strokes),
                        h.kind, plane, float(h.cost_m), float(arc[first]),
-                       float(arc[-1] - arc[last]))
+                       float(arc[-1] - arc[last]),
+                       None if span is None else (span[0] + off, span[1] + off))
     return part, h

@@ -93,18 +93,55 @@ def joined(strokes: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
 
 def normalise(path: ArrayLike) -> NDArray[np.float64]:
     """Centred and scaled to unit RMS radius (no rotation)."""
-    p = resample_by_arc_length(path)
+    return _unit(resample_by_arc_length(path))
+
+
+def _unit(p: NDArray[np.float64]) -> NDArray[np.float64]:
     p = p - p.mean(axis=0)
     rms = np.sqrt(np.mean(np.sum(p**2, axis=1)))
     return p / rms if rms > 0 else p
 
 
+def _strokes_of(path: NDArray[np.float64]) -> list[NDArray[np.float64]]:
+    """The finite runs of a path whose NaN rows separate strokes."""
+    finite = np.all(np.isfinite(path), axis=1)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], finite.astype(int), [0]])))
+    return [path[a:b] for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def resampled_pair(path_a: ArrayLike, path_b: ArrayLike, n: int = RESAMPLE_POINTS
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Both paths resampled to n points by arc length. Two drawings of as many strokes are
+    resampled stroke by stroke, each stroke given the same number of points on both sides
+    (by its mean share of the pen-down length): so a point never falls at one drawing's
+    stroke end and the other's next stroke start."""
+    a, b = np.asarray(path_a, dtype=float), np.asarray(path_b, dtype=float)
+    sa, sb = _strokes_of(a), _strokes_of(b)
+    if not (len(sa) == len(sb) > 1):
+        return resample_by_arc_length(a, n), resample_by_arc_length(b, n)
+    la = np.array([path_length(s) for s in sa])
+    lb = np.array([path_length(s) for s in sb])
+    if la.sum() == 0 or lb.sum() == 0:
+        return resample_by_arc_length(a, n), resample_by_arc_length(b, n)
+    share = 0.5 * (la / la.sum() + lb / lb.sum()) * n
+    counts = np.maximum(np.floor(share).astype(int), 1)
+    for k in np.argsort(counts - share)[:max(n - int(counts.sum()), 0)]:
+        counts[k] += 1  # the largest remainders get the points left
+    pick = [(resample_by_arc_length(x, c), resample_by_arc_length(y, c))
+            for x, y, c in zip(sa, sb, counts, strict=True) if len(x) >= 2 and len(y) >= 2]
+    if not pick:
+        return resample_by_arc_length(a, n), resample_by_arc_length(b, n)
+    return np.concatenate([x for x, _ in pick]), np.concatenate([y for _, y in pick])
+
+
 def shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float:
     """DESIGN.md §8's shape error between two board paths (0 = the same shape)."""
-    a, b = normalise(path_a), normalise(path_b)
-    forward = np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1)))
-    backward = np.sqrt(np.mean(np.sum((a - b[::-1]) ** 2, axis=1)))
-    return float(min(forward, backward))
+    b = np.asarray(path_b, dtype=float)
+    best = np.inf
+    for other in (b, b[::-1]):  # backwards: the strokes in reverse order, each reversed
+        pa, pb = resampled_pair(path_a, other)
+        best = min(best, float(np.sqrt(np.mean(np.sum((_unit(pa) - _unit(pb)) ** 2, axis=1)))))
+    return best
 
 
 def loop_shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float | None:
