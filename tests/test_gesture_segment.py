@@ -142,6 +142,9 @@ def test_a_closed_figures_span_is_the_mean_over_splits_of_like_cost():
     # at the path's ends no split lies beyond: the span is not pulled inward
     at_ends = boundary_span(ctx, [_candidate(0, 39, 1.0), _candidate(2, 37, 1.0)])
     assert at_ends is not None and at_ends.span == (0.0, 39.0)
+    # a split as cheap but further off is another explanation (a second loop): not averaged
+    far = boundary_span(ctx, [_candidate(10, 30, 1.0), _candidate(10, 35, 1.0)])
+    assert far is not None and far.span == (10.0, 30.0)
     assert boundary_span(ctx, []) is None
 
 

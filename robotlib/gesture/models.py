@@ -103,6 +103,11 @@ MIN_STEPS = 2  # a figure is at least three points
 # note gives the figures for 0.5, 1 and 2 parameters).
 SPAN_TEMPERATURE_PARAMS = 2.0
 SPAN_CUTOFF = 4.0  # candidates dearer than this many temperatures weigh under 2 %: not kept
+# The mean is over the cheapest split's neighbourhood: candidates whose ends lie within this
+# many points of its ends (0.27 s at 15 fps). Further off they belong to another explanation
+# (a second loop, the fall back to rest), and a mean between two explanations is neither:
+# a9_s1_t1's circle of frames 35-44 was cut 35-52 by the mean over all candidates.
+SPAN_WINDOW_POINTS = 4
 _POLYGON_CANDIDATES = 12  # the cheapest chains per polygon model that are checked exactly
 
 
@@ -348,13 +353,16 @@ def span_temperature(ctx: Context) -> float:
 def boundary_span(ctx: Context, found: Sequence[Hypothesis]) -> Hypothesis | None:
     """The cheapest of a closed model's candidate splits, with its ``span``: the mean first
     and last point over the candidates, each weighted exp(-(cost - least) / temperature)
-    (`SPAN_TEMPERATURE_PARAMS`), over a range symmetric about the cheapest split."""
+    (`SPAN_TEMPERATURE_PARAMS`), over a range symmetric about the cheapest split
+    (`SPAN_WINDOW_POINTS`)."""
     if not found:
         return None
     best = min(found, key=lambda h: h.cost_m)
-    # as far on either side of the cheapest split as the path reaches on both: a figure that
-    # starts at the path's first point is not pulled inward by the splits missing before it
-    room = (best.first, ctx.measure.n - 1 - best.last)
+    # as far on either side of the cheapest split as the path reaches on both (and at most
+    # `SPAN_WINDOW_POINTS`): a figure that starts at the path's first point is not pulled
+    # inward by the splits missing before it
+    room = (min(best.first, SPAN_WINDOW_POINTS),
+            min(ctx.measure.n - 1 - best.last, SPAN_WINDOW_POINTS))
     near = [h for h in found
             if abs(h.first - best.first) <= room[0] and abs(h.last - best.last) <= room[1]]
     cost = np.array([h.cost_m for h in near])
