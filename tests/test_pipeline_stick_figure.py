@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -94,3 +96,34 @@ def test_a_gap_is_bridged_over_the_same_time_at_any_camera_rate() -> None:
     frames, _ = _frames(12, set(range(3, 9)))
     assert bridge_gaps(frames, max_gap_frames(30.0))[5].status == "interpolated"
     assert bridge_gaps(frames, max_gap_frames(15.0))[5].status == "missing"
+
+
+def test_a_gap_with_the_elbow_seen_takes_its_upper_arm_from_the_markers() -> None:
+    """A fast motion the interpolation misses: where the wrist alone is hidden, the upper
+    arm is the branch of the seen shoulder and elbow nearest the interpolation (the other
+    branch, its mirror, is far), and only the forearm is interpolated."""
+    from vision.markers import Marker, Markers
+    from vision.stick_figure import rq_to_direction, stick_directions
+
+    frames, truth = _frames(12, {5, 6}, n_reg=2)
+    truth = truth.copy()
+    truth[5:7, 0] += 0.6  # the upper arm swings out and back inside the gap
+    seen = Markers(Marker((1.0, 1.0), 5.0), Marker((2.0, 1.0), 5.0), None, ("ok", "ok", "missing"))
+    frames = [replace(f, markers=seen) if i in (5, 6) else f for i, f in enumerate(frames)]
+
+    answers = iter([rq_to_direction(truth[k, :2]) for k in (5, 6)])  # frames 5, 6 in turn
+
+    def upper(m: Markers) -> np.ndarray:
+        assert m is seen
+        d = next(answers)
+        return np.array([d * [1, 1, -1], d])  # the far branch first
+
+    plain, used = bridge_gaps(frames), bridge_gaps(frames, upper=upper)
+    for t in (5, 6):
+        assert used[t].status == "interpolated"
+        assert stick_error_deg(plain[t].stick, truth[t])[0] > 10.0
+        assert stick_error_deg(used[t].stick, truth[t])[0] < 1e-6
+        np.testing.assert_allclose(stick_directions(used[t].stick)[1],
+                                   stick_directions(plain[t].stick)[1])
+    assert bridge_gaps(frames, upper=lambda m: np.zeros((0, 3)))[5].stick.tolist() == \
+        plain[5].stick.tolist()

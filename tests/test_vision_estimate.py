@@ -248,3 +248,29 @@ def test_the_branch_filter_follows_the_area_and_accumulates() -> None:
     assert 0.5 < p1[0] < p2[0] < 1.0 and abs(sum(p2) - 1.0) < 1e-12
     no_area = (t_near, t_far, area_near, reg_area, reg_range, sd, predicted, 10.0, 0.0, 10.0)
     assert branch_step(0.3, 0.7, near, far, *no_area) == pytest.approx((0.3, 0.7), abs=1e-3)
+
+
+def test_the_upper_arm_is_known_without_the_wrist() -> None:
+    """With the wrist hidden, the shoulder and elbow still give the upper arm: one of the two
+    depth branches is the true direction; the thesis method cannot tell."""
+    from dataclasses import replace
+
+    from vision.stick_figure import rq_to_direction
+
+    est = PerspectiveEstimator(NAO_CAMERA)
+    est.register([exact_markers(s, NAO_CAMERA) for s in REGISTRATION])
+    before = est._state.copy()
+    for s in circle_trajectory(12):
+        hidden = replace(exact_markers(s, NAO_CAMERA), wrist=None, joint_status=("ok", "ok",
+                                                                                  "missing"))
+        options = est.upper_directions(hidden)
+        assert 1 <= len(options) <= 2
+        np.testing.assert_allclose(np.linalg.norm(options, axis=1), 1.0)
+        true_upper = rq_to_direction(s[:2])
+        assert np.degrees(np.arccos(np.clip(options @ true_upper, -1, 1))).min() < 1e-5
+    np.testing.assert_array_equal(est._state, before)  # the filter is not touched
+    no_elbow = replace(exact_markers(REGISTRATION[0]), elbow=None)
+    assert est.upper_directions(no_elbow).shape == (0, 3)
+    thesis = OrthographicEstimator()
+    thesis.register([exact_markers(s) for s in REGISTRATION])
+    assert thesis.upper_directions(exact_markers(REGISTRATION[0])).shape == (0, 3)

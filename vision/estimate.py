@@ -161,6 +161,13 @@ class StickFigureEstimator(ABC):
             flags.append(flag)
         return StickFigure.from_directions(dirs[0], dirs[1]), "+".join(flags) or OK
 
+    def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
+        """The upper arm's possible unit directions (K, 3) in V from the shoulder and elbow
+        markers alone, for a frame whose wrist is not seen: K = 0 where the method cannot
+        tell (this one, or a marker missing); the perspective method gives both depth
+        branches. The temporal filter is neither read nor updated."""
+        return np.zeros((0, 3))
+
     @abstractmethod
     def _directions(self, pix: NDArray[np.float64], areas: NDArray[np.float64],
                     reg: Registration) -> tuple[NDArray[np.float64], str | None]:

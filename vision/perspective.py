@@ -224,6 +224,29 @@ class PerspectiveEstimator(StickFigureEstimator):
             self._state[ST_HISTORY:ST_HISTORY + 6] = np.ravel(reg.directions)
             self._state[ST_N_HISTORY] = 1
 
+    def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
+        """Both roots of the elbow on its ray at l1 from the shoulder (the module doc), as
+        the upper arm's directions (2, 3); the closest point when the ray misses (1, 3)."""
+        reg, s, e = self.registration_, markers.shoulder, markers.elbow
+        if reg is None or s is None or e is None:
+            return np.zeros((0, 3))
+        pix = np.array([s.centre_px, e.centre_px], dtype=float)
+        if not np.all(np.isfinite(pix)):
+            return np.zeros((0, 3))
+        rays = self.camera.ray(pix)
+        if rays[0, 0] <= 1e-9:
+            return np.zeros((0, 3))
+        c = self.camera.position_m
+        shoulder = c + rays[0] * (reg.plane_offset / rays[0, 0])
+        o = c - shoulder
+        b = float(rays[1] @ o)
+        disc = b * b - (float(o @ o) - reg.length[0] ** 2)
+        roots = [-b] if disc < 0 else [t for t in (-b - math.sqrt(disc), -b + math.sqrt(disc))
+                                        if t > 0]
+        seg = np.array([c + t * rays[1] - shoulder for t in roots]).reshape(-1, 3)
+        norm = np.linalg.norm(seg, axis=1)
+        return seg[norm > 0] / norm[norm > 0, None]
+
     def _directions(self, pix: NDArray[np.float64], areas: NDArray[np.float64],
                     reg: Registration) -> tuple[NDArray[np.float64], str | None]:
         dirs = np.empty((2, 3))

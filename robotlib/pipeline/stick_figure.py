@@ -96,6 +96,11 @@ class StickFigureSource(ABC):
         their ratio is known), or None where nothing was registered."""
         return None
 
+    def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
+        """The upper arm's possible directions (K, 3) from a frame's shoulder and elbow
+        (`StickFigureEstimator.upper_directions`); K = 0 where the source cannot tell."""
+        return np.zeros((0, 3))
+
 
 class VisionSource(StickFigureSource):
     """The vision chain and a stick-figure estimator. The first ``n_register`` frames register
@@ -153,6 +158,11 @@ class VisionSource(StickFigureSource):
                 raise BadInput("registration failed: no frame of the first "
                                f"{self.n_register} shows all three markers")
             self.estimator = self._make_estimator(self._camera, len(good)).register(good)
+
+    def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
+        if self.estimator is None:
+            return np.zeros((0, 3))
+        return self.estimator.upper_directions(markers)
 
     def segment_lengths(self) -> tuple[float, float] | None:
         reg = None if self.estimator is None else self.estimator.registration_
@@ -223,7 +233,8 @@ def _slerp(a: NDArray[np.float64], b: NDArray[np.float64], w: float) -> NDArray[
     return (np.sin((1 - w) * ang) * a + np.sin(w * ang) * b) / np.sin(ang)
 
 
-def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES
+def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES,
+                upper: Callable[[Markers], NDArray[np.float64]] | None = None
                 ) -> tuple[PerceivedFrame, ...]:
     """Fill runs of at most ``max_gap`` frames without a figure, between frames with one.
 
@@ -233,6 +244,11 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES
     fast curve (a circle drawn in ten frames) follows the curve instead of cutting its chord.
     A filled frame keeps its markers and blobs and gets status ``interpolated``. Longer gaps,
     gaps at either end, the registration frames and frames a damaged log lost stay as they are.
+
+    Where a filled frame still shows the shoulder and the elbow (the wrist hidden, often by
+    the body), ``upper`` (the estimator's `upper_directions`) gives the upper arm's possible
+    directions from them, and the one nearest the interpolated direction replaces it: only the
+    forearm is then interpolated.
     """
     if int(max_gap) != max_gap or max_gap < 0:
         raise BadInput(f"max_gap must be an integer >= 0, got {max_gap}")
@@ -265,6 +281,11 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES
             else:
                 w = (k - start + 1) / (end - start + 1)
                 d = np.array([_slerp(a[s], b[s], w) for s in range(2)])
+            seen = out[k].markers
+            if upper is not None and seen is not None:
+                options = upper(seen)
+                if len(options):
+                    d[0] = options[int(np.argmax(options @ d[0]))]
             stick = np.concatenate([direction_to_rq(d[0]), direction_to_rq(d[1])])
             out[k] = replace(out[k], stick=stick, status=INTERPOLATED)
     return tuple(out)
