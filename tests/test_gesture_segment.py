@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robotlib.gesture.read import hand_path, read_gesture
+from robotlib.gesture.read import hand_path, pen_down_strokes, read_gesture
 from robotlib.gesture.segment import find_drawing
 from robotlib.motion import FigureSpec, load_motion, make_figure
 from robotlib.motion.figures import FIGURES, figure_frames, figure_truth
@@ -166,8 +166,21 @@ def test_a_circles_span_moves_little_with_the_noise():
             end = [np.interp(at, np.arange(len(path)), noisy[:, c]) for c in range(3)]
             np.testing.assert_allclose(r.plane.project(np.array([end]))[0], r.path_uv_m[row],
                                        atol=1e-9)
+        (stroke,) = pen_down_strokes(r)  # the pen is down from the span's start to its end
+        np.testing.assert_array_equal(stroke, r.path_uv_m)
         spans.append(r.part.span)
     s = np.array(spans)
     assert np.ptp(s, axis=0).max() <= 2.0
     first, last = figure_frames(m)
     assert np.abs(s - [first, last]).max() <= BOUNDARY_FRAMES
+
+
+@needs_utd
+@pytest.mark.parametrize("clip", ["a9_s1_t4", "a10_s1_t2", "a11_s2_t1"])
+def test_a_closed_figure_is_drawn_from_its_spans_start_to_its_end(clip):
+    """The span may start before the cheapest split does (on a9_s1_t4 it did, and the
+    stroke began after the span): the pen-down stroke runs over the whole drawing part."""
+    r = read_gesture(hand_path(load_motion(UTD / f"{clip}.trc", fps=15.0), 0.30, 0.27))
+    assert r.part.span is not None
+    assert r.part.strokes[0][0] == r.part.first and r.part.strokes[-1][1] == r.part.last
+    assert sum(len(s) for s in pen_down_strokes(r)) == len(r.path_uv_m)

@@ -228,7 +228,8 @@ def search_drawing(path_m: ArrayLike) -> tuple[DrawingPart, Hypothesis]:
         first, last = int(np.floor(span[0])), int(np.ceil(span[1]))
     strokes = [(max(s, first), min(e, last)) for s, e in h.strokes if e > first and s < last]
     if span is not None and strokes:  # the figure's strokes run to its ends
-        strokes[0], strokes[-1] = (first, strokes[0][1]), (strokes[-1][0], last)
+        strokes[0] = (first, strokes[0][1])
+        strokes[-1] = (strokes[-1][0], last)
     off = int(frames[0])
     part = DrawingPart(first + off, last + off, tuple((s + off, e + off) for s, e in strokes),
                        h.kind, plane, float(h.cost_m), float(arc[first]),
