@@ -185,10 +185,6 @@ class DrawingPart:
     retreat_m: float
     span: tuple[float, float] | None = None
 
-    def ends(self) -> tuple[float, float]:
-        """Where the figure starts and ends, in (fractional) frames."""
-        return (float(self.first), float(self.last)) if self.span is None else self.span
-
 
 @dataclass(frozen=True, eq=False)
 class GestureReading:
@@ -199,7 +195,7 @@ class GestureReading:
     part : the drawing part (frames).
     plane : the drawing plane fitted to the drawing part.
     path_uv_m : (last - first + 1, 2) the drawing part's hand path on that plane, frame by
-        frame, its first and last point where the figure starts and ends (``part.ends()``).
+        frame, its first and last point where the figure starts and ends (``part.span``).
     figure : the recognised figure, with its segment in frames of the whole path.
     """
 

@@ -70,13 +70,11 @@ def _clean(path: ArrayLike, what: str) -> NDArray[np.float64]:
 def resample_by_arc_length(path: ArrayLike, n: int = RESAMPLE_POINTS) -> NDArray[np.float64]:
     """A path (N, 2) resampled to n points equally spaced along its length. NaN rows separate
     pen-down strokes: the pen-up move between two strokes has no length (it is not drawn)."""
-    p = np.asarray(path, dtype=float)
-    _clean(p, "resample")
-    finite = np.all(np.isfinite(p), axis=1)
-    p, finite = p[np.argmax(finite):], finite[np.argmax(finite):]
+    raw = np.asarray(path, dtype=float)
+    p = _clean(raw, "resample")  # the finite rows
+    kept = np.flatnonzero(np.all(np.isfinite(raw), axis=1))
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    seg = np.where(np.isfinite(seg), seg, 0.0)[finite[1:]]  # a step into a NaN row: none
-    p = p[finite]
+    seg[np.diff(kept) > 1] = 0.0  # a step across NaN rows: the pen is up
     s = np.concatenate([[0.0], np.cumsum(seg)])
     if s[-1] == 0:
         return np.repeat(p[:1], n, axis=0)
@@ -104,9 +102,14 @@ def _unit(p: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _strokes_of(path: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     """The finite runs of a path whose NaN rows separate strokes."""
-    finite = np.all(np.isfinite(path), axis=1)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], finite.astype(int), [0]])))
-    return [path[a:b] for a, b in zip(edges[::2], edges[1::2], strict=True)]
+    return [path[r] for r in runs(np.all(np.isfinite(path), axis=1))]
+
+
+def drawn_path(strokes: tuple[NDArray[np.float64], ...], path: NDArray[np.float64]
+               ) -> NDArray[np.float64]:
+    """What a robot drew, for the shape errors: its strokes with the pen lifted between them
+    (`joined`), or ``path`` when it has none."""
+    return joined(strokes) if strokes else path
 
 
 def resampled_pair(path_a: ArrayLike, path_b: ArrayLike, n: int = RESAMPLE_POINTS
@@ -309,7 +312,7 @@ def compare(demo_uv: NDArray[np.float64] | None, robot_uv: NDArray[np.float64],
     if demo_uv is None:
         return Drawing(None, robot_uv, strokes, planned, source, None, None,
                        classify_path(robot_uv), closure(robot_uv), None, inked, pen)
-    drawn = joined(strokes) if strokes else robot_uv
+    drawn = drawn_path(strokes, robot_uv)
     return Drawing(demo_uv, robot_uv, strokes, planned, source, shape_error(demo_uv, drawn),
                    classify_path(demo_uv), classify_path(robot_uv), closure(robot_uv),
                    closure(demo_uv), inked, pen,

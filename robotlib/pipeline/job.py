@@ -38,6 +38,7 @@ from robotlib.pipeline.demonstration import Demonstration, demonstration
 from robotlib.pipeline.drawing import (
     Drawing,
     compare,
+    drawn_path,
     ink_figure,
     joined,
     reference_drawing,
@@ -282,8 +283,7 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
                    robot_figure=ink_figure(strokes),
                    perceived_shape_error=shape_error_or_none(
                        demo_uv, None if reading is None else joined(pen_down_strokes(reading))),
-                   plan_shape_error=shape_error_or_none(planned, joined(strokes) if strokes
-                                                        else path),
+                   plan_shape_error=shape_error_or_none(planned, drawn_path(strokes, path)),
                    true_figure=true_figure(watched.demo, config), reference=reference)
 
 
