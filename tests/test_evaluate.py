@@ -65,6 +65,26 @@ def test_camera_rates_are_a_dimension_of_the_grid():
         "hline-29p97fps.")
 
 
+def test_sampling_phases_are_a_dimension_of_motion_grids(tmp_path):
+    from robotlib.evaluate.grid import phases
+
+    assert phases(None) == [0.0] and phases(4) == [0.0, 0.25, 0.5, 0.75]
+    for bad in (0, -2, 1.5, True):
+        with pytest.raises(BadInput, match="--phases: a count of phases is a whole number"):
+            phases(bad)
+    (tmp_path / "a9_s1_t1.trc").write_text("")
+    cells = fast_grid(motions=[str(tmp_path / "*.trc")], phase_count=3, seeds_text="0,1").cells()
+    assert [(c.phase, c.seed) for c in cells] == [(0.0, 0), (0.0, 1), (1 / 3, 0), (1 / 3, 1),
+                                                  (2 / 3, 0), (2 / 3, 1)]
+    ids = [c.id for c in cells]
+    assert len(set(ids)) == len(ids)
+    assert ids[0].startswith("a9_s1_t1.") and ids[2].startswith("a9_s1_t1-ph0p3333.")
+    assert [c.config().phase for c in cells[::2]] == [0.0, 1 / 3, 2 / 3]
+    assert Cell.from_json(json.loads(json.dumps(cells[3].to_json()))) == cells[3]
+    with pytest.raises(BadInput, match="--phases applies to --motions"):
+        fast_grid(figures="hline", phase_count=2)
+
+
 @pytest.mark.parametrize("text, message", [
     ("0", "finite number > 0"), ("15,-30", "finite number > 0"), ("nan", "finite number > 0"),
     ("inf", "finite number > 0"), ("fast", "not a frame rate"), (",", "at least one"),
@@ -297,6 +317,8 @@ def _cli(tmp_path, *args):
     (["--figures", "circle", "--fps", "0"], "--fps: a frame rate is a finite number > 0"),
     (["--figures", "circle", "--fps", "15,nan"], "--fps: a frame rate is a finite number > 0"),
     (["--figures", "circle", "--fps", "15,inf"], "--fps: a frame rate is a finite number > 0"),
+    (["--figures", "circle", "--phases", "2"], "--phases applies to --motions"),
+    (["--figures", "circle", "--phases", "0"], "--phases"),
     (["--figures", "circle", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"],
      "not allowed with"),
 ])

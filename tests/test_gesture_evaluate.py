@@ -16,8 +16,10 @@ from robotlib.gesture.evaluate import (
     evaluate_clips,
     evaluate_scripted,
     format_clips,
+    format_phase_sweep,
     format_scripted,
     perturb_directions,
+    phase_sweep,
     recognise_scripted_paths,
     summarise,
 )
@@ -78,6 +80,35 @@ def test_a_few_clips_make_a_table_and_pictures(tmp_path):
     for out in (plot_confusion(rows, tmp_path / "c.png"), plot_actions(rows, tmp_path / "a.png"),
                 plot_reading(rows[0].path_m, rows[0].reading, tmp_path / "r.png", "a9")):
         assert out.read_bytes()[:8] == PNG and out.stat().st_size > 5_000
+
+
+@needs_utd
+def test_a_phase_sweep_reads_each_clip_at_each_phase(tmp_path):
+    from robotlib.gesture.plot import plot_phase_sweep
+
+    clips = [UTD / "a1_s1_t4.trc", UTD / "a9_s2_t1.trc"]
+    rows = phase_sweep(clips, 4)
+    assert [s.clip for s in rows] == ["a1_s1_t4", "a9_s2_t1"]
+    swipe, circle = rows
+    # the phases are the frames' times: each phase's drawing part is a different path
+    paths = [r.path_m for r in swipe.readings]
+    assert all(not np.allclose(paths[0][:20], p[:20]) for p in paths[1:])
+    np.testing.assert_array_equal(paths[0], evaluate_clips(clips[:1])[0].path_m)
+    # measured: the circle reads right at every phase; this swipe runs 30 deg below the
+    # horizontal, and where its three frames fall decides between left and down-left
+    assert circle.n_correct == 4
+    assert 0 < swipe.n_correct < 4
+    assert {r.direction for r in swipe.readings} == {"left", "down-left"}
+    text = format_phase_sweep(rows)
+    assert "a1_s1_t4" in text and "line down-left" in text and "readings 4/4" in text
+    out = plot_phase_sweep(rows, tmp_path / "phases.png")
+    assert out.read_bytes()[:8] == PNG and out.stat().st_size > 5_000
+
+
+def test_a_phase_sweep_needs_a_positive_count():
+    for bad in (0, -1, 2.5):
+        with pytest.raises(BadInput, match="phases must be a positive integer"):
+            phase_sweep([], bad)
 
 
 def test_plotting_does_not_touch_matplotlib_at_import():

@@ -58,6 +58,9 @@ def test_vision_pybullet_circle_with_closed_form(tmp_path):
     (["--figure", "circle", "--fps", "0"], "--fps: a frame rate is a finite number > 0"),
     (["--figure", "circle", "--fps", "-15"], "--fps: a frame rate is a finite number > 0"),
     (["--figure", "circle", "--fps", "nan"], "--fps: a frame rate is a finite number > 0"),
+    (["--figure", "circle", "--phase", "0.5"], "--phase applies to a --motion recording"),
+    (["--motion", "no/such/file.trc", "--phase", "1"], "--phase is a fraction of a frame"),
+    (["--motion", "no/such/file.trc", "--phase", "nan"], "--phase is a fraction of a frame"),
     (["--figure", "circle", "--fps", "inf"], "--fps: a frame rate is a finite number > 0"),
     (["--figure", "circle", "--fps", "fast"], "--fps: a frame rate is a number"),
 ])
@@ -101,6 +104,20 @@ def test_the_config_takes_the_scene_rate_unless_given():
     # a replay reads the rate its log was recorded at
     assert ImitationConfig.from_json(ImitationConfig(figure="circle", fps=30.0).to_json(),
                                      "log").camera_fps == 30.0
+
+
+def test_the_config_takes_a_recordings_sampling_phase():
+    from robotlib.pipeline.config import ImitationConfig
+    from vision.errors import BadInput
+
+    rec = ImitationConfig(figure=None, motion_path=Path("clip.trc"), phase=0.25)
+    assert ImitationConfig.from_json(rec.to_json(), "log").phase == 0.25  # a replay keeps it
+    assert ImitationConfig(figure=None, motion_path=Path("clip.trc")).phase == 0.0
+    for bad in (-0.1, 1.0, float("nan"), float("inf"), True, "0.5"):
+        with pytest.raises(BadInput, match="--phase is a fraction of a frame"):
+            ImitationConfig(figure=None, motion_path=Path("clip.trc"), phase=bad)
+    with pytest.raises(BadInput, match="--phase applies to a --motion recording"):
+        ImitationConfig(figure="circle", phase=0.5)
 
 
 def test_out_must_be_a_folder(tmp_path):

@@ -20,6 +20,26 @@ def imitate(tmp_path, name, *args):
     return json.loads((out / "metrics.json").read_text())
 
 
+def test_a_recording_is_sampled_at_its_phase(tmp_path):
+    """Half a frame later, each frame of the demonstration lies half way between two of the
+    frames at phase 0."""
+    from robotlib.pipeline.config import ImitationConfig
+    from robotlib.pipeline.demonstration import demonstration
+    from vision.stick_figure import angle_between_deg, stick_directions
+
+    bvh = tmp_path / "loop.bvh"
+    write_arm_bvh(bvh)
+    a, b = (stick_directions(d.true_stick[d.performed])[:, 0] for d in (
+        demonstration(ImitationConfig(figure=None, motion_path=bvh, phase=p)) for p in (0, 0.5)))
+    n = len(b) - 1
+    assert len(a) - 1 <= n + 1  # at most the last frame is lost
+    step = angle_between_deg(a[:n], a[1:n + 1])
+    assert np.all(step > 1.0)  # the loop moves: the phase shows
+    np.testing.assert_allclose(angle_between_deg(b[:n], a[:n]), step / 2, atol=0.02 * step.max())
+    np.testing.assert_allclose(angle_between_deg(b[:n], a[1:n + 1]), step / 2,
+                               atol=0.02 * step.max())
+
+
 def comparable(m):
     return {k: v for k, v in m.items() if k not in ("timing", "log", "config")}
 

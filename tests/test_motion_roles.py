@@ -90,6 +90,31 @@ def test_resampling_a_steady_rotation_follows_it():
         np.testing.assert_allclose(np.linalg.norm(lo, axis=1), 1.0)
 
 
+def test_resampling_at_a_phase_starts_that_much_later():
+    """The steady rotation again, the first frame a third of a frame after the first sample."""
+    t = np.arange(61) / 30.0
+    ang = np.radians(90.0) * t
+    d = np.stack([np.cos(ang), np.sin(ang), np.zeros_like(t)], axis=1)
+    phase_s = 1.0 / 45.0
+    times, up, _, filled = resample_directions(t, d, d, 15.0, phase_s=phase_s)
+    assert not filled.any()
+    assert times[0] == 0.0 and len(times) == 30  # 2 s of samples, the last frame lost
+    truth_ang = np.radians(90.0) * (times + phase_s)
+    truth = np.stack([np.cos(truth_ang), np.sin(truth_ang), np.zeros_like(times)], axis=1)
+    assert np.max(angle_between_deg(up, truth)) < 0.01
+    # not the unshifted frames: those are 90 deg/s x 1/45 s = 2 deg away
+    _, up0, _, _ = resample_directions(t, d, d, 15.0)
+    assert np.min(angle_between_deg(up, up0[:30])) == pytest.approx(2.0, abs=0.01)
+
+
+@pytest.mark.parametrize("phase_s", [-0.01, 1.0 / 15.0, float("nan"), float("inf")])
+def test_resampling_refuses_a_phase_outside_one_frame(phase_s):
+    t = np.arange(10) / 30.0
+    d = np.tile([0.0, 0.0, -1.0], (10, 1))
+    with pytest.raises(BadInput, match=r"sampling phase must be in \[0, 0.06667\) s"):
+        resample_directions(t, d, d, 15.0, phase_s=phase_s)
+
+
 def test_resample_rejects_bad_shapes():
     with pytest.raises(BadInput, match="directions"):
         resample_directions(np.arange(3.0), np.zeros((3, 2)), np.zeros((3, 3)))

@@ -62,6 +62,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--fps", metavar="RATE,...",
                    help="the robot's camera rates, frames per second, each finite and > 0 (the "
                         "Nao's runs at 15 or 30; default: the scene's, as robotlib imitate)")
+    p.add_argument("--phases", type=positive_int, metavar="N",
+                   help="read each recording at N sampling phases of a frame (0, 1/N, ...): "
+                        "where a camera's frames fall is chance (default: phase 0 only)")
     p.add_argument("--seeds", metavar="N,...",
                    help=f"seeds, or ranges A-B (default: {DEFAULTS['seed']})")
     p.add_argument("--noise", type=float, metavar="SIGMA", help="camera noise on Y and U/V, "
@@ -96,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
                       perception=args.perception, robot=args.robot, inverse=args.inverse,
                       backend=args.backend, seeds_text=args.seeds, noise_sigma=args.noise,
                       markers=args.markers, write_log=args.logs, from_rest=args.from_rest,
-                      fps_text=args.fps)
+                      fps_text=args.fps, phase_count=args.phases)
     labels = Labels.read(args.labels) if args.labels is not None else None
     res = evaluate(grid, args.out, workers=args.workers, scheduler=args.scheduler,
                    resume=args.resume, labels=labels, connect_timeout_s=args.connect_timeout)

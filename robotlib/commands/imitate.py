@@ -62,6 +62,9 @@ def add_demonstration(p: argparse.ArgumentParser) -> None:
                    help="camera noise on Y and U/V, 8-bit code values (default 2)")
     p.add_argument("--from-rest", action="store_true",
                    help="a scripted figure starts and ends with the arm hanging, as a person's")
+    p.add_argument("--phase", type=float, default=0.0, metavar="FRACTION",
+                   help="where a recording's first camera frame falls after its first sample, "
+                        "as a fraction of a frame, 0 <= FRACTION < 1 (default 0)")
     p.add_argument("--fps", type=frame_rate, metavar="RATE",
                    help="the robot's camera rate, frames per second (the Nao's runs at 15 or "
                         f"30; default: {scene_fps(False):g} for --figure, {scene_fps(True):g} "
@@ -102,7 +105,7 @@ def config_from_args(args: argparse.Namespace) -> ImitationConfig:
         perception=args.perception, robot=args.robot, backend=args.backend,
         inverse=args.inverse, seed=args.seed, colour_table=args.colour_table,
         inverse_models=args.inverse_models, noise_sigma=args.noise,
-        level=args.level or "auto", from_rest=args.from_rest, fps=args.fps)
+        level=args.level or "auto", from_rest=args.from_rest, fps=args.fps, phase=args.phase)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,5 +1,5 @@
 """The grid of an evaluation: demonstrations x level x perception x robot x inverse x backend x
-camera rate x seed, each combination a `Cell` with a stable id (DESIGN.md §16).
+camera rate x sampling phase x seed, each combination a `Cell` with a stable id (DESIGN.md §16).
 
 Every name is checked when the grid is built, by the registries the main job uses (an unknown
 one is a `BadInput` naming the known ones), and ``all`` stands for every registered name. The
@@ -15,6 +15,13 @@ out, a cell runs at the scene's rate for its demonstration and its id has none:
 
 >>> Cell("figure", "circle", "joints", "oracle", "nao", "nets", "kinematic", 3, fps=30.0).id
 'circle-30fps.joints.oracle.nao.nets.kinematic.s3'
+
+A recording read at a sampling phase other than 0 (``--phases``) has it in the name too, like a
+seed a repetition of the same demonstration:
+
+>>> Cell("motion", "/d/a1_s1_t4.trc", "figure", "perspective", "nao", "nets", "pybullet", 0,
+...      phase=0.25).id
+'a1_s1_t4-ph0p25.figure.perspective.nao.nets.pybullet.s0'
 """
 
 from __future__ import annotations
@@ -63,6 +70,7 @@ class Cell:
     write_log: bool = False  # keep the perception log (perception.mcap) of the cell
     from_rest: bool = False  # a scripted figure starts and ends with the arm hanging
     fps: float | None = None  # the camera's frame rate; None: the scene's for the demonstration
+    phase: float = 0.0  # where a recording's first frame falls, a fraction of a frame
 
     @property
     def camera_fps(self) -> float:
@@ -83,6 +91,8 @@ class Cell:
             name += "-from-rest"
         if self.fps is not None:
             name += "-" + f"{self.fps:g}".replace(".", "p") + "fps"
+        if self.phase:
+            name += "-ph" + f"{self.phase:.4g}".replace(".", "p")
         return ".".join([name, self.level, self.perception, self.robot, self.inverse,
                          self.backend, f"s{self.seed}"])
 
@@ -100,7 +110,7 @@ class Cell:
             motion_path=Path(self.demo) if motion else None, markers=self.markers,
             perception=self.perception, robot=self.robot, backend=self.backend,
             inverse=self.inverse, seed=self.seed, noise_sigma=self.noise_sigma,
-            level=self.level, from_rest=self.from_rest, fps=self.fps)
+            level=self.level, from_rest=self.from_rest, fps=self.fps, phase=self.phase)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -184,6 +194,16 @@ def rates(text: str | None) -> list[float | None]:
     return out
 
 
+def phases(count: int | None) -> list[float]:
+    """``count`` evenly spaced sampling phases of a frame, 0, 1/count, ...; ``[0.0]`` for
+    None."""
+    if count is None:
+        return [0.0]
+    if isinstance(count, bool) or int(count) != count or count < 1:
+        raise BadInput(f"--phases: a count of phases is a whole number >= 1, got {count!r}")
+    return [k / int(count) for k in range(int(count))]
+
+
 def _natural(path: str) -> list[Any]:
     """Sort key: digits as numbers (a2 before a10)."""
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path)]
@@ -220,6 +240,7 @@ class Grid:
     write_log: bool = False
     from_rest: bool = False
     fps: tuple[float | None, ...] = (None,)  # camera rates; None: the scene's
+    phases: tuple[float, ...] = (0.0,)  # sampling phases of the recordings, of a frame
 
     @classmethod
     def build(cls, *, motions: Sequence[str] | None = None, figures: str | None = None,
@@ -228,7 +249,7 @@ class Grid:
               backend: str | None = None, seeds_text: str | None = None,
               noise_sigma: float | None = None, markers: str | None = None,
               write_log: bool = False, from_rest: bool = False,
-              fps_text: str | None = None) -> Grid:
+              fps_text: str | None = None, phase_count: int | None = None) -> Grid:
         """The grid of the command-line options (each a comma-separated list, None for the
         main job's default: the level's is figure for motions and joints for figures), every
         name checked."""
@@ -238,6 +259,9 @@ class Grid:
             raise BadInput("--markers names the points of --motions recordings")
         if from_rest and motions is not None:
             raise BadInput("--from-rest applies to --figures: a recording shows its own rest")
+        if phase_count is not None and motions is None:
+            raise BadInput("--phases applies to --motions: a scripted figure is made at the "
+                           "camera's frames")
         if motions is not None:
             source, demos = "motion", motion_files(motions)
         else:
@@ -251,17 +275,17 @@ class Grid:
             tuple(names("--backend", backend, BACKENDS.names, DEFAULTS["backend"])),
             tuple(seeds(seeds_text)),
             float(DEFAULTS["noise_sigma"] if noise_sigma is None else noise_sigma),
-            markers, write_log, from_rest, tuple(rates(fps_text)))
+            markers, write_log, from_rest, tuple(rates(fps_text)), tuple(phases(phase_count)))
         grid.check()
         return grid
 
     def cells(self) -> list[Cell]:
         """Every combination, the demonstration outermost."""
         return [Cell(self.source, demo, lv, pe, ro, inv, be, seed, self.noise_sigma,
-                     self.markers, self.write_log, self.from_rest, fps)
-                for demo, lv, pe, ro, inv, be, fps, seed in itertools.product(
+                     self.markers, self.write_log, self.from_rest, fps, phase)
+                for demo, lv, pe, ro, inv, be, fps, phase, seed in itertools.product(
                     self.demos, self.level, self.perception, self.robot, self.inverse,
-                    self.backend, self.fps, self.seeds)]
+                    self.backend, self.fps, self.phases, self.seeds)]
 
     def check(self) -> None:
         """Every combination of the dimensions is a configuration the main job accepts, and no

@@ -2,11 +2,16 @@
 
 - `evaluate_clips`: UTD-MHAD clips (TRC) -> per clip the expected figure, the recognised kind,
   direction and corners, and the drawing part's frames; optionally with Gaussian direction noise
-  on each arm segment per frame, as perception adds (DESIGN.md §4).
+  on each arm segment per frame, as perception adds (DESIGN.md §4), and at a chosen sampling
+  phase;
+- `phase_sweep`: the same clips at evenly spaced sampling phases. Where a camera's frames fall in
+  a recording is chance, and a swipe lasts three frames at 15 fps, so one reading per clip can
+  be right or wrong by luck: the sweep shows how many of a clip's phases are read right.
 - `evaluate_scripted`: scripted figures from rest (`robotlib.motion.figures`) -> the drawing
   part against the true first and last frame, and the figure against what was scripted.
 
-Run as ``python -m robotlib.gesture.evaluate [--data DIR] [--noise DEG]`` to print the tables.
+Run as ``python -m robotlib.gesture.evaluate [--data DIR] [--noise DEG] [--phases N]`` to print
+the tables.
 """
 
 from __future__ import annotations
@@ -116,7 +121,7 @@ def _correct(fig: Figure, kind: str, direction: str | None) -> bool:
 
 
 def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg: float = 0.0,
-                   seed: int = 0) -> list[ClipResult]:
+                   seed: int = 0, phase: float = 0.0) -> list[ClipResult]:
     """Read each UTD-MHAD clip (TRC) at ``fps`` and recognise its figure.
 
     Parameters
@@ -125,13 +130,15 @@ def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg:
     fps : the rate the clips are resampled to (the robot's camera: 15).
     noise_deg : standard deviation of the direction noise per arm segment and frame, degrees.
     seed : seed of the noise (one generator for all clips, in order).
+    phase : where the first frame falls after the recording's first sample, in frames
+        (0 <= phase < 1).
     """
     rng = np.random.default_rng(seed)
     out = []
     for p in paths:
         action = clip_action(p)
         kind, direction, _ = UTD_ACTIONS[action]
-        motion = load_motion(p, fps=fps)
+        motion = load_motion(p, fps=fps, phase_s=phase / fps)
         upper, lower = motion.upper, motion.lower
         if noise_deg > 0:
             upper = perturb_directions(upper, noise_deg, rng)
@@ -143,6 +150,30 @@ def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg:
                               f.corners, reading.part.first, reading.part.last, len(path),
                               reading.part.kind, _correct(f, kind, direction), path, reading))
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseSweep:
+    """One clip read at evenly spaced sampling phases: ``readings[k]`` at phase k / n."""
+
+    clip: str
+    action: str
+    readings: tuple[ClipResult, ...]
+
+    @property
+    def n_correct(self) -> int:
+        return sum(r.correct for r in self.readings)
+
+
+def phase_sweep(paths: Sequence[str | Path], phases: int = 8, *, fps: float = 15.0
+                ) -> list[PhaseSweep]:
+    """Each clip read at the sampling phases 0, 1/phases, ..., (phases - 1)/phases of a frame
+    (`evaluate_clips` at each phase)."""
+    if int(phases) != phases or phases < 1:
+        raise BadInput(f"phases must be a positive integer, got {phases}")
+    by_phase = [evaluate_clips(paths, fps=fps, phase=k / phases) for k in range(int(phases))]
+    return [PhaseSweep(rows[0].clip, rows[0].action, tuple(rows))
+            for rows in zip(*by_phase, strict=True)]
 
 
 def evaluate_scripted(kinds: Sequence[str] = FIGURES, *, fps: float = 15.0,
@@ -200,6 +231,28 @@ def format_clips(rows: Sequence[ClipResult]) -> str:
     return "\n".join(lines)
 
 
+def format_phase_sweep(rows: Sequence[PhaseSweep]) -> str:
+    """A text table: per clip the phases read right and what the others were read as, then per
+    action the readings right and the clips right at every phase."""
+    n = len(rows[0].readings) if rows else 0
+    lines = [f"{'clip':12s} {'expected':15s} {'right':>6s}  read otherwise at phases (of {n})"]
+    for s in rows:
+        r0 = s.readings[0]
+        misses = ", ".join(f"{k}: {_label(r.kind, r.direction)}"
+                           for k, r in enumerate(s.readings) if not r.correct)
+        lines.append(f"{s.clip:12s} {_label(r0.expected_kind, r0.expected_direction):15s} "
+                     f"{f'{s.n_correct}/{n}':>6s}  {misses}")
+    lines.append("")
+    for action in sorted({s.action for s in rows}, key=lambda a: int(a[1:])):
+        group = [s for s in rows if s.action == action]
+        right = sum(s.n_correct for s in group)
+        always = sum(s.n_correct == n for s in group)
+        lines.append(f"{action:4s} {UTD_ACTIONS[action][2]:31s} readings {right}/{n * len(group)}"
+                     f" = {right / (n * len(group)):.0%}, clips right at every phase "
+                     f"{always}/{len(group)}")
+    return "\n".join(lines)
+
+
 def format_scripted(rows: Sequence[ScriptedResult]) -> str:
     """A text table of the scripted figures from rest."""
     lines = [f"{'figure':11s} {'expected':18s} {'recognised':18s} {'true part':>10s} "
@@ -228,6 +281,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="folder of UTD-MHAD TRC clips (default ../shared/data/...)")
     parser.add_argument("--noise", type=float, default=0.0, help="direction noise, degrees")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--phases", type=int, default=0,
+                        help="also read every clip at this many sampling phases of a frame")
     parser.add_argument("--plots", type=Path, help="write the confusion table and pictures here")
     args = parser.parse_args(argv)
     clips = sorted(args.data.glob("a*_s*_t*.trc"), key=lambda p: (int(p.stem.split("_")[0][1:]),
@@ -236,9 +291,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not clips:
         print(f"no UTD-MHAD drawing clips (a1, a2, a3, a8-a11) in {args.data}", file=sys.stderr)
         return 2
+    if args.phases < 0:
+        parser.error(f"--phases must be 0 or more, got {args.phases}")
     rows = evaluate_clips(clips, noise_deg=args.noise, seed=args.seed)
     print(format_clips(rows))
     print()
+    sweep = phase_sweep(clips, args.phases) if args.phases else []
+    if sweep:
+        print(format_phase_sweep(sweep))
+        print()
     scripted = evaluate_scripted()
     print(format_scripted(scripted))
     if args.plots:
@@ -246,6 +307,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         plot_confusion(rows, args.plots / f"confusion_noise{args.noise:g}.png")
         plot_actions(rows, args.plots / f"actions_noise{args.noise:g}.png")
+        if sweep:
+            from robotlib.gesture.plot import plot_phase_sweep
+
+            plot_phase_sweep(sweep, args.plots / f"phases{args.phases}.png")
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Pictures of the goal levels: a confusion table, and demonstrations with what was read.
+"""Pictures of the goal levels: a confusion table, demonstrations with what was read, and how
+each clip reads across sampling phases.
 
 matplotlib's non-interactive Agg backend is chosen inside each function (never at import).
 """
@@ -17,7 +18,7 @@ from robotlib.gesture.records import GestureReading
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from robotlib.gesture.evaluate import ClipResult
+    from robotlib.gesture.evaluate import ClipResult, PhaseSweep
 
 
 def _pyplot() -> Any:
@@ -122,3 +123,28 @@ def plot_actions(rows: Sequence[ClipResult], out: str | Path, per_action: int = 
                          f"{r.clip}: expected {_label(r.expected_kind, r.expected_direction)}")
     axes[0, 0].legend(fontsize=7, loc="lower right")
     return _save(plt, fig, out, dpi=80)
+
+
+def plot_phase_sweep(rows: Sequence[PhaseSweep], out: str | Path) -> Path:
+    """Clips (rows, by action) against sampling phases (columns): green where the clip is read
+    as expected, red with what it was read as where not."""
+    plt = _pyplot()
+    n = len(rows[0].readings) if rows else 0
+    right = np.array([[r.correct for r in s.readings] for s in rows], dtype=float)
+    fig, ax = plt.subplots(figsize=(2.5 + 0.9 * n, 1.0 + 0.24 * len(rows)))
+    from matplotlib.colors import ListedColormap
+
+    ax.imshow(right, cmap=ListedColormap(["#f2b8b5", "#cde8c8"]), vmin=0, vmax=1,
+              aspect="auto")
+    for i, s in enumerate(rows):
+        for k, r in enumerate(s.readings):
+            if not r.correct:
+                ax.text(k, i, _label(r.kind, r.direction), ha="center", va="center", fontsize=5)
+    ax.set_xticks(range(n), [f"{k}/{n}" for k in range(n)], fontsize=7)
+    ax.set_yticks(range(len(rows)), [f"{s.clip} ({s.n_correct}/{n})" for s in rows], fontsize=6)
+    ax.set_xlabel("sampling phase (of a frame)")
+    total = int(right.sum())
+    ax.set_title(f"{total}/{right.size} readings as expected; "
+                 f"{sum(s.n_correct == n for s in rows)}/{len(rows)} clips at every phase",
+                 fontsize=9)
+    return _save(plt, fig, out, dpi=100)

@@ -66,8 +66,10 @@ def arm_motion_from_points(
     *,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
     min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
+    phase_s: float = 0.0,
 ) -> ArmMotion:
-    """Point trajectories -> body-frame arm directions resampled to ``fps``."""
+    """Point trajectories -> body-frame arm directions resampled to ``fps``, the first frame
+    ``phase_s`` after the first valid sample (`resample_directions`)."""
     roles = resolve_roles(traj.names, markers, source=traj.source)
     pts = role_points(traj, roles)
     upper, lower = arm_directions_in_body(**pts)
@@ -79,6 +81,7 @@ def arm_motion_from_points(
         max_gap_s=max_gap_s,
         min_valid_fraction=min_valid_fraction,
         source=traj.source,
+        phase_s=phase_s,
     )
     return ArmMotion(
         times,
@@ -97,8 +100,10 @@ def load_motion(
     *,
     max_gap_s: float = DEFAULT_MAX_GAP_S,
     min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
+    phase_s: float = 0.0,
 ) -> ArmMotion:
-    """Load a recorded motion (.trc, .bvh, .c3d) as an `ArmMotion` at ``fps``.
+    """Load a recorded motion (.trc, .bvh, .c3d) as an `ArmMotion` at ``fps``, the first frame
+    ``phase_s`` after the recording's first valid sample.
 
     ``markers`` overrides role names: a mapping or a ``"ROLE=NAME,..."`` string (roles:
     right_shoulder, right_elbow, right_wrist, left_shoulder, pelvis).
@@ -109,6 +114,7 @@ def load_motion(
         fps,
         max_gap_s=max_gap_s,
         min_valid_fraction=min_valid_fraction,
+        phase_s=phase_s,
     )
 
 

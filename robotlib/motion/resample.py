@@ -5,7 +5,9 @@ samples around each new time: for the small angles between neighbouring samples 
 slerp to second order, and it needs no special case at 0°. Samples that are missing (NaN, or a
 degenerate body frame) are skipped; a gap longer than ``max_gap_s`` is not bridged but reported,
 and a clip with fewer than ``min_valid_fraction`` valid samples is rejected. Leading and trailing
-missing samples are trimmed. The output starts at time 0 at the first valid sample.
+missing samples are trimmed. The output starts at time 0 at the first valid sample, or
+``phase_s`` after it: where a camera's frames fall in the recording is a matter of chance, and
+what a fast stroke looks like at 15 fps depends on it (`robotlib.gesture.evaluate` sweeps it).
 """
 
 from __future__ import annotations
@@ -47,8 +49,10 @@ def resample_directions(
     max_gap_s: float = DEFAULT_MAX_GAP_S,
     min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
     source: str = "recording",
+    phase_s: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_]]:
-    """Resample unit directions (N, 3) sampled at ``times_s`` (N,) to ``fps``.
+    """Resample unit directions (N, 3) sampled at ``times_s`` (N,) to ``fps``, the first new
+    frame ``phase_s`` (0 <= phase_s < 1 / fps) after the first valid sample.
 
     Returns
     -------
@@ -59,9 +63,14 @@ def resample_directions(
     Raises
     ------
     BadInput
-        Mostly missing clips, gaps longer than ``max_gap_s``, fewer than two valid samples.
+        Mostly missing clips, gaps longer than ``max_gap_s``, fewer than two valid samples; a
+        phase outside [0, 1 / fps).
     """
     fps = check_fps(fps)
+    phase_s = float(phase_s)
+    if not (np.isfinite(phase_s) and 0.0 <= phase_s < 1.0 / fps):
+        raise BadInput(f"{source}: the sampling phase must be in [0, {1.0 / fps:.4g}) s (less "
+                       f"than one frame at {fps:g} fps), got {phase_s}")
     t = np.asarray(times_s, dtype=float)
     u = np.asarray(upper, dtype=float)
     lo = np.asarray(lower, dtype=float)
@@ -84,10 +93,10 @@ def resample_directions(
             f"{tv[worst]:.3f} s to {tv[worst + 1]:.3f} s, is longer than the {max_gap_s} s limit"
         )
     # 1e-3 frame of slack: files round their time stamps (TRC: 0.03333 s at 30 Hz)
-    n_out = int(np.floor((tv[-1] - tv[0]) * fps + 1e-3)) + 1
-    t_new = tv[0] + np.arange(n_out) / fps
+    n_out = int(np.floor((tv[-1] - tv[0] - phase_s) * fps + 1e-3)) + 1
+    t_new = tv[0] + phase_s + np.arange(n_out) / fps
     i = np.clip(np.searchsorted(tv, t_new, side="right") - 1, 0, len(tv) - 2)
     slack_s = 1e-3 / fps  # the same slack for rounded time stamps
     on_sample = (np.abs(t_new - tv[i]) < slack_s) | (np.abs(t_new - tv[i + 1]) < slack_s)
     gap_filled = (src_index[i + 1] - src_index[i] > 1) & ~on_sample
-    return t_new - tv[0], _nlerp(tv, uv, t_new), _nlerp(tv, lv, t_new), gap_filled
+    return t_new - t_new[0], _nlerp(tv, uv, t_new), _nlerp(tv, lv, t_new), gap_filled

@@ -52,6 +52,9 @@ class ImitationConfig:
     level: str = "auto"  # what is imitated (LEVELS); auto: figure for a recording, else joints
     # (the thesis)
     from_rest: bool = False  # a scripted figure starts and ends with the arm hanging
+    phase: float = 0.0  # where a recording's first camera frame falls after its first sample,
+    # as a fraction of a frame (0 <= phase < 1): chance for a real camera, and at 15 fps it can
+    # decide what a three-frame swipe looks like
 
     def __post_init__(self) -> None:
         if self.figure is not None and self.figure not in FIGURES:
@@ -67,6 +70,13 @@ class ImitationConfig:
         if self.from_rest and self.motion_path is not None:
             raise BadInput("--from-rest applies to a scripted figure: a recording shows its "
                            "own rest")
+        if isinstance(self.phase, bool) or not isinstance(self.phase, int | float) or not (
+                math.isfinite(self.phase) and 0.0 <= self.phase < 1.0):
+            raise BadInput(f"--phase is a fraction of a frame, 0 <= phase < 1, got "
+                           f"{self.phase!r}")
+        if self.phase and self.motion_path is None:
+            raise BadInput("--phase applies to a --motion recording: a scripted figure is made "
+                           "at the camera's frames")
         if self.level not in LEVELS:
             raise BadInput(f"unknown imitation level {self.level!r}; choose one of "
                            f"{', '.join(LEVELS)}")

@@ -61,7 +61,7 @@ def demonstration(config: ImitationConfig) -> Demonstration:
     """The configured demonstration, with the registration phase first."""
     if config.motion_path is not None:
         motion = load_motion(config.motion_path, markers=config.markers,
-                             fps=config.camera_fps)
+                             fps=config.camera_fps, phase_s=config.phase / config.camera_fps)
     elif config.figure is not None:
         motion = make_figure(FigureSpec(kind=config.figure, seed=config.seed,
                                         from_rest=config.from_rest), fps=config.camera_fps)
