@@ -152,6 +152,21 @@ def test_all_clips_meet_the_targets():
     assert all(rates[a] >= TARGET for a in ("a1", "a2", "a8", "a9", "a10", "a11")), rates
 
 
+# Readings right at 8 sampling phases of a frame, per action (of 8 phases x the action's clips):
+# regression floors, measured (`python -m robotlib.gesture.evaluate --phases 8`).
+ACHIEVED_OVER_PHASES = {"a1": 49, "a2": 63, "a3": 61, "a8": 55, "a9": 64, "a10": 63, "a11": 57}
+
+
+@pytest.mark.slow
+@needs_utd
+def test_all_clips_over_sampling_phases_do_no_worse_than_measured(capsys):
+    rows = phase_sweep(_clips(), 8)
+    with capsys.disabled():
+        print(f"\n--- UTD-MHAD at 8 sampling phases\n{format_phase_sweep(rows)}")
+    got = {a: sum(s.n_correct for s in rows if s.action == a) for a in ACHIEVED_OVER_PHASES}
+    assert all(got[a] >= floor for a, floor in ACHIEVED_OVER_PHASES.items()), got
+
+
 @pytest.mark.slow
 def test_every_scripted_figure_from_rest(capsys):
     rows = evaluate_scripted(FIGURES)
