@@ -231,6 +231,26 @@ def test_summary_groups_counts_stats_and_confusion():
     assert "oracle" in summ.table(s) and "2/3" in summ.table(s)
     per_action = summ.recognition_table(s)
     assert "a9" in per_action and "1/2" in per_action and "2/3 = 67%" in per_action
+    assert "every time" not in per_action  # each demonstration ran once
+
+
+def test_summary_counts_the_demonstrations_right_in_every_repeat():
+    """Two clips of a1 at three phases each: one right every time, one right once."""
+    def r(demo, correct):
+        return {"level": "figure", "perception": "perspective", "robot": "nao",
+                "inverse": "nets", "backend": "pybullet", "status": "ok", "tries": 1,
+                "action": "a1", "demo": demo, "expected_figure": "line left",
+                "expected_class": "hline", "recognised_demo": "line left" if correct else
+                "line down-left", "correct_demo": correct, "recognised_robot": None,
+                "correct_robot": None}
+    rows = [r("/d/a1_s1_t1.trc", True)] * 3 + [r("/d/a1_s1_t4.trc", c)
+                                               for c in (False, True, False)]
+    s = summ.summarise(rows)
+    a1 = s["groups"][0]["recognition"]["demo"]["per_action"]["a1"]
+    assert (a1["correct"], a1["judged"], a1["demos"], a1["always_right"]) == (4, 6, 2, 1)
+    text = summ.recognition_table(s)
+    assert "4/6" in text and "every time 1/2 / -" in text
+    assert "right in every cell" in text
 
 
 # --- whole runs (an in-process Dask cluster) -----------------------------------------------

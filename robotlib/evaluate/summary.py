@@ -56,7 +56,9 @@ def _action_key(action: str) -> list[Any]:
 
 def recognition(rows: Sequence[Mapping[str, Any]], side: str) -> dict[str, Any] | None:
     """Accuracy, accuracy per action and the confusion table of one side over labelled rows
-    (None when no row has a label)."""
+    (None when no row has a label). Per action, ``demos`` counts the demonstrations judged and
+    ``always_right`` those right in every judged cell: with several seeds or sampling phases
+    per demonstration, how many are right whatever the luck of the run."""
     labelled = [r for r in rows if r.get("action") and r.get("status") == "ok"]
     if not labelled:
         return None
@@ -70,6 +72,10 @@ def recognition(rows: Sequence[Mapping[str, Any]], side: str) -> dict[str, Any] 
     for a in actions:
         rs = [r for r in labelled if r["action"] == a]
         judged = [r[f"correct_{side}"] for r in rs if r.get(f"correct_{side}") is not None]
+        by_demo: dict[str, list[bool]] = {}
+        for r in rs:
+            if r.get(f"correct_{side}") is not None:
+                by_demo.setdefault(str(r.get("demo")), []).append(bool(r[f"correct_{side}"]))
         # judged in the vocabulary of what was recognised: a class where that is all the run
         # reported (its recognised label is its class), else the figure
         by_class = any(r.get(f"recognised_{side}") == r.get(f"drawing_{side}_class")
@@ -78,7 +84,8 @@ def recognition(rows: Sequence[Mapping[str, Any]], side: str) -> dict[str, Any] 
             "expected_figure") or rs[0].get("expected_class")
         per_action[a] = {
             "cells": len(rs), "judged": len(judged), "correct": int(sum(judged)),
-            "accuracy": float(np.mean(judged)) if judged else None, "expected": expected}
+            "accuracy": float(np.mean(judged)) if judged else None, "expected": expected,
+            "demos": len(by_demo), "always_right": sum(all(v) for v in by_demo.values())}
     judged = [r[f"correct_{side}"] for r in labelled if r.get(f"correct_{side}") is not None]
     return {"labelled": len(labelled), "judged": len(judged), "correct": int(sum(judged)),
             "accuracy": float(np.mean(judged)) if judged else None, "per_action": per_action,
@@ -164,14 +171,21 @@ def recognition_table(summary: Mapping[str, Any]) -> str:
                      + " (action, expected: demonstrator's drawing / robot's drawing)")
         demo, robot = g["recognition"]["demo"], g["recognition"]["robot"]
         ref = demo or robot
+        # a demonstration run more than once (seeds, phases): also the ones right every time
+        repeated = any(a["judged"] > a["demos"] for a in ref["per_action"].values())
+        if repeated:
+            lines[-1] += "; then the demonstrations right in every cell"
         for action, v in ref["per_action"].items():
-            cells = []
+            cells, always = [], []
             for rec in (demo, robot):
                 a = None if rec is None else rec["per_action"].get(action)
                 cells.append("-" if a is None or not a["judged"] else
                              f"{a['correct']}/{a['judged']}")
+                always.append("-" if a is None or not a["judged"] else
+                              f"{a['always_right']}/{a['demos']}")
             lines.append(f"  {action:<8} {str(v['expected'] or '-'):<12} {cells[0]:>7} / "
-                         f"{cells[1]}")
+                         f"{cells[1]}" + (f"   every time {always[0]} / {always[1]}"
+                                          if repeated else ""))
         totals = ["-" if r is None or r["accuracy"] is None else
                   f"{r['correct']}/{r['judged']} = {100 * r['accuracy']:.0f}%" for r in
                   (demo, robot)]
