@@ -105,10 +105,16 @@ def test_a_phase_sweep_reads_each_clip_at_each_phase(tmp_path):
     assert out.read_bytes()[:8] == PNG and out.stat().st_size > 5_000
 
 
-def test_a_phase_sweep_needs_a_positive_count():
+def test_a_phase_sweep_needs_a_positive_count(tmp_path):
+    from robotlib.gesture.plot import plot_phase_sweep
+
     for bad in (0, -1, 2.5):
         with pytest.raises(BadInput, match="phases must be a positive integer"):
             phase_sweep([], bad)
+    assert phase_sweep([], 3) == []
+    with pytest.raises(BadInput, match="no clips to draw"):
+        plot_phase_sweep([], tmp_path / "p.png")
+    assert not (tmp_path / "p.png").exists()
 
 
 def test_plotting_does_not_touch_matplotlib_at_import():

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.gesture.records import GestureReading
+from vision.errors import BadInput
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -128,12 +129,14 @@ def plot_actions(rows: Sequence[ClipResult], out: str | Path, per_action: int = 
 def plot_phase_sweep(rows: Sequence[PhaseSweep], out: str | Path) -> Path:
     """Clips (rows, by action) against sampling phases (columns): green where the clip is read
     as expected, red with what it was read as where not."""
+    if not rows:
+        raise BadInput("plot_phase_sweep: no clips to draw")
     plt = _pyplot()
-    n = len(rows[0].readings) if rows else 0
-    right = np.array([[r.correct for r in s.readings] for s in rows], dtype=float)
-    fig, ax = plt.subplots(figsize=(2.5 + 0.9 * n, 1.0 + 0.24 * len(rows)))
     from matplotlib.colors import ListedColormap
 
+    n = len(rows[0].readings)
+    right = np.array([[r.correct for r in s.readings] for s in rows], dtype=float)
+    fig, ax = plt.subplots(figsize=(2.5 + 0.9 * n, 1.0 + 0.24 * len(rows)))
     ax.imshow(right, cmap=ListedColormap(["#f2b8b5", "#cde8c8"]), vmin=0, vmax=1,
               aspect="auto")
     for i, s in enumerate(rows):
