@@ -115,6 +115,15 @@ def test_resampling_refuses_a_phase_outside_one_frame(phase_s):
         resample_directions(t, d, d, 15.0, phase_s=phase_s)
 
 
+def test_resampling_refuses_a_phase_past_the_last_sample():
+    t = np.array([0.0, 1.0 / 30.0])  # 33 ms of samples: a frame 50 ms in falls after them
+    d = np.tile([0.0, 0.0, -1.0], (2, 1))
+    with pytest.raises(BadInput, match=r"0.03333 s of valid samples end before the first frame"):
+        resample_directions(t, d, d, 15.0, phase_s=0.05, source="clip")
+    times, _, _, _ = resample_directions(t, d, d, 15.0, phase_s=0.03)
+    assert len(times) == 1
+
+
 def test_resample_rejects_bad_shapes():
     with pytest.raises(BadInput, match="directions"):
         resample_directions(np.arange(3.0), np.zeros((3, 2)), np.zeros((3, 3)))

@@ -64,7 +64,7 @@ def resample_directions(
     ------
     BadInput
         Mostly missing clips, gaps longer than ``max_gap_s``, fewer than two valid samples; a
-        phase outside [0, 1 / fps).
+        phase outside [0, 1 / fps), or one later than the last valid sample.
     """
     fps = check_fps(fps)
     phase_s = float(phase_s)
@@ -94,6 +94,9 @@ def resample_directions(
         )
     # 1e-3 frame of slack: files round their time stamps (TRC: 0.03333 s at 30 Hz)
     n_out = int(np.floor((tv[-1] - tv[0] - phase_s) * fps + 1e-3)) + 1
+    if n_out < 1:
+        raise BadInput(f"{source}: its {tv[-1] - tv[0]:.4g} s of valid samples end before the "
+                       f"first frame, {phase_s:.4g} s in")
     t_new = tv[0] + phase_s + np.arange(n_out) / fps
     i = np.clip(np.searchsorted(tv, t_new, side="right") - 1, 0, len(tv) - 2)
     slack_s = 1e-3 / fps  # the same slack for rounded time stamps
