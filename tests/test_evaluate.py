@@ -85,6 +85,18 @@ def test_sampling_phases_are_a_dimension_of_motion_grids(tmp_path):
         fast_grid(figures="hline", phase_count=2)
 
 
+def test_the_motion_frame_applies_to_every_cell_of_a_motion_grid(tmp_path):
+    (tmp_path / "a9_s1_t1.trc").write_text("")
+    body = fast_grid(motions=[str(tmp_path / "*.trc")]).cells()[0]
+    world = fast_grid(motions=[str(tmp_path / "*.trc")], motion_frame="world").cells()[0]
+    assert body.motion_frame == body.config().motion_frame == "body"
+    assert world.config().motion_frame == "world"
+    assert world.id == body.id.replace("a9_s1_t1.", "a9_s1_t1-world.")
+    assert Cell.from_json(json.loads(json.dumps(world.to_json()))) == world
+    with pytest.raises(BadInput, match="--motion-frame applies to --motions"):
+        fast_grid(figures="hline", motion_frame="world")
+
+
 @pytest.mark.parametrize("text, message", [
     ("0", "finite number > 0"), ("15,-30", "finite number > 0"), ("nan", "finite number > 0"),
     ("inf", "finite number > 0"), ("fast", "not a frame rate"), (",", "at least one"),
@@ -339,6 +351,8 @@ def _cli(tmp_path, *args):
     (["--figures", "circle", "--fps", "15,inf"], "--fps: a frame rate is a finite number > 0"),
     (["--figures", "circle", "--phases", "2"], "--phases applies to --motions"),
     (["--figures", "circle", "--phases", "0"], "--phases"),
+    (["--figures", "circle", "--motion-frame", "world"], "--motion-frame applies to --motions"),
+    (["--figures", "circle", "--motion-frame", "torso"], "invalid choice: 'torso'"),
     (["--figures", "circle", "--workers", "1", "--scheduler", "tcp://127.0.0.1:1"],
      "not allowed with"),
 ])

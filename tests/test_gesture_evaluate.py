@@ -173,6 +173,22 @@ def test_all_clips_over_sampling_phases_do_no_worse_than_measured(capsys):
     assert all(got[a] >= floor for a, floor in ACHIEVED_OVER_PHASES.items()), got
 
 
+# The same in the world frame (`--motion-frame world`): measured with
+# `python -m robotlib.gesture.evaluate --phases 8 --motion-frame world`.
+ACHIEVED_OVER_PHASES_WORLD = {"a1": 64, "a2": 64, "a3": 60, "a8": 52, "a9": 64, "a10": 64,
+                              "a11": 62}
+
+
+@pytest.mark.slow
+@needs_utd
+def test_all_clips_over_sampling_phases_in_the_world_frame_do_no_worse_than_measured(capsys):
+    rows = phase_sweep(_clips(), 8, frame="world")
+    with capsys.disabled():
+        print(f"\n--- UTD-MHAD at 8 sampling phases, world frame\n{format_phase_sweep(rows)}")
+    got = {a: sum(s.n_correct for s in rows if s.action == a) for a in ACHIEVED_OVER_PHASES_WORLD}
+    assert all(got[a] >= floor for a, floor in ACHIEVED_OVER_PHASES_WORLD.items()), got
+
+
 @pytest.mark.slow
 def test_every_scripted_figure_from_rest(capsys):
     rows = evaluate_scripted(FIGURES)

@@ -61,6 +61,8 @@ def test_vision_pybullet_circle_with_closed_form(tmp_path):
     (["--figure", "circle", "--phase", "0.5"], "--phase applies to a --motion recording"),
     (["--motion", "no/such/file.trc", "--phase", "1"], "--phase is a fraction of a frame"),
     (["--motion", "no/such/file.trc", "--phase", "nan"], "--phase is a fraction of a frame"),
+    (["--figure", "circle", "--motion-frame", "world"],
+     "--motion-frame applies to a --motion recording"),
     (["--figure", "circle", "--fps", "inf"], "--fps: a frame rate is a finite number > 0"),
     (["--figure", "circle", "--fps", "fast"], "--fps: a frame rate is a number"),
 ])

@@ -160,6 +160,29 @@ def test_c3d_of_a_real_clip_gives_the_trc_metrics(tmp_path):
     assert b["drawing"]["shape_error"] == pytest.approx(a["drawing"]["shape_error"], abs=1e-4)
 
 
+@pytest.mark.skipif(not CLIPS, reason=f"UTD-MHAD clips not found at {UTD}")
+def test_a_swipe_in_the_world_frame_is_the_line_its_hand_drew(tmp_path):
+    """a1_s1_t3 (swipe left): in the body frame the torso's turn tilts it to down-left; in the
+    world frame the puppet's hand follows the recorded one, and the line is read as left. The
+    frame is recorded in the configuration, so a replay renders the same puppet."""
+    clip = str(UTD / "a1_s1_t3.trc")
+    args = ("--perception", "oracle", "--inverse", "closed-form", "--backend", "kinematic")
+    body = imitate(tmp_path, "body", "--motion", clip, *args)
+    world = imitate(tmp_path, "world", "--motion", clip, *args, "--motion-frame", "world")
+    assert body["config"]["motion_frame"] == "body"
+    assert world["config"]["motion_frame"] == "world"
+    assert body["drawing"]["demo_figure"]["direction"] == "down-left"
+    assert world["drawing"]["demo_figure"]["kind"] == "line"
+    assert world["drawing"]["demo_figure"]["direction"] == "left"
+    assert world["drawing"]["robot_figure"]["direction"] == "left"
+    log = tmp_path / "world.mcap"
+    assert main(["record", "--motion", clip, "--motion-frame", "world", "--out", str(log)]) == 0
+    assert main(["replay", str(log), *args, "--out", str(tmp_path / "again")]) == 0
+    again = json.loads((tmp_path / "again" / "metrics.json").read_text())
+    assert again["config"]["motion_frame"] == "world"
+    assert again["drawing"]["demo_figure"] == world["drawing"]["demo_figure"]
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not CLIPS, reason=f"UTD-MHAD clips not found at {UTD}")
 @pytest.mark.parametrize("clip", CLIPS, ids=[c.stem for c in CLIPS])

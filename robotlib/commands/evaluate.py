@@ -15,6 +15,7 @@ from pathlib import Path
 from robotlib.backends.registry import BACKENDS
 from robotlib.evaluate.grid import DEFAULTS, robots
 from robotlib.evaluate.progress import duration
+from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import LEVELS
 from robotlib.pipeline.inverse import INVERSE_MODELS
@@ -70,6 +71,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--noise", type=float, metavar="SIGMA", help="camera noise on Y and U/V, "
                    f"8-bit code values (default {DEFAULTS['noise_sigma']:g})")
     p.add_argument("--markers", help="ROLE=NAME,... names of the recordings' points")
+    p.add_argument("--motion-frame", choices=MOTION_FRAMES,
+                   help="the recordings' arm: body (its posture in the torso of each sample, "
+                        "the default) or world (the hand where it went), as robotlib imitate")
     p.add_argument("--from-rest", action="store_true",
                    help="scripted figures start and end with the arm hanging, as a person's")
     p.add_argument("--labels", type=Path, metavar="FILE.csv",
@@ -99,7 +103,8 @@ def run(args: argparse.Namespace) -> int:
                       perception=args.perception, robot=args.robot, inverse=args.inverse,
                       backend=args.backend, seeds_text=args.seeds, noise_sigma=args.noise,
                       markers=args.markers, write_log=args.logs, from_rest=args.from_rest,
-                      fps_text=args.fps, phase_count=args.phases)
+                      fps_text=args.fps, phase_count=args.phases,
+                      motion_frame=args.motion_frame)
     labels = Labels.read(args.labels) if args.labels is not None else None
     res = evaluate(grid, args.out, workers=args.workers, scheduler=args.scheduler,
                    resume=args.resume, labels=labels, connect_timeout_s=args.connect_timeout)

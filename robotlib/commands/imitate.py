@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import LEVELS, ImitationConfig
 from robotlib.pipeline.inverse import INVERSE_MODELS
@@ -65,6 +66,10 @@ def add_demonstration(p: argparse.ArgumentParser) -> None:
     p.add_argument("--phase", type=float, default=0.0, metavar="FRACTION",
                    help="where a recording's first camera frame falls after its first sample, "
                         "as a fraction of a frame, 0 <= FRACTION < 1 (default 0)")
+    p.add_argument("--motion-frame", choices=MOTION_FRAMES, default="body",
+                   help="a recording's arm: body (its posture in the torso of each sample, "
+                        "the default) or world (the hand where it went, in the performer's "
+                        "stance, retargeted onto the puppet's arm by the wrist)")
     p.add_argument("--fps", type=frame_rate, metavar="RATE",
                    help="the robot's camera rate, frames per second (the Nao's runs at 15 or "
                         f"30; default: {scene_fps(False):g} for --figure, {scene_fps(True):g} "
@@ -105,7 +110,8 @@ def config_from_args(args: argparse.Namespace) -> ImitationConfig:
         perception=args.perception, robot=args.robot, backend=args.backend,
         inverse=args.inverse, seed=args.seed, colour_table=args.colour_table,
         inverse_models=args.inverse_models, noise_sigma=args.noise,
-        level=args.level or "auto", from_rest=args.from_rest, fps=args.fps, phase=args.phase)
+        level=args.level or "auto", from_rest=args.from_rest, fps=args.fps, phase=args.phase,
+        motion_frame=args.motion_frame)
 
 
 def run(args: argparse.Namespace) -> int:

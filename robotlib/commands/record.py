@@ -33,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     config = ImitationConfig(figure=args.figure, motion_path=args.motion, markers=args.markers,
                              perception=args.perception, robot=args.robot, seed=args.seed,
                              colour_table=args.colour_table, noise_sigma=args.noise,
-                             from_rest=args.from_rest, fps=args.fps, phase=args.phase)
+                             from_rest=args.from_rest, fps=args.fps, phase=args.phase,
+                             motion_frame=args.motion_frame)
     record(config, args.out, force=args.force)
     return 0

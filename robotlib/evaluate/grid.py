@@ -71,6 +71,7 @@ class Cell:
     from_rest: bool = False  # a scripted figure starts and ends with the arm hanging
     fps: float | None = None  # the camera's frame rate; None: the scene's for the demonstration
     phase: float = 0.0  # where a recording's first frame falls, a fraction of a frame
+    motion_frame: str = "body"  # a recording's arm: its posture (body) or its hand (world)
 
     @property
     def camera_fps(self) -> float:
@@ -93,6 +94,8 @@ class Cell:
             name += "-" + f"{self.fps:g}".replace(".", "p") + "fps"
         if self.phase:
             name += "-ph" + f"{self.phase:.4g}".replace(".", "p")
+        if self.motion_frame != "body":
+            name += "-" + self.motion_frame
         return ".".join([name, self.level, self.perception, self.robot, self.inverse,
                          self.backend, f"s{self.seed}"])
 
@@ -110,7 +113,8 @@ class Cell:
             motion_path=Path(self.demo) if motion else None, markers=self.markers,
             perception=self.perception, robot=self.robot, backend=self.backend,
             inverse=self.inverse, seed=self.seed, noise_sigma=self.noise_sigma,
-            level=self.level, from_rest=self.from_rest, fps=self.fps, phase=self.phase)
+            level=self.level, from_rest=self.from_rest, fps=self.fps, phase=self.phase,
+            motion_frame=self.motion_frame)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -241,6 +245,7 @@ class Grid:
     from_rest: bool = False
     fps: tuple[float | None, ...] = (None,)  # camera rates; None: the scene's
     phases: tuple[float, ...] = (0.0,)  # sampling phases of the recordings, of a frame
+    motion_frame: str = "body"  # the recordings' arm frame (`robotlib.motion.FRAMES`)
 
     @classmethod
     def build(cls, *, motions: Sequence[str] | None = None, figures: str | None = None,
@@ -249,7 +254,8 @@ class Grid:
               backend: str | None = None, seeds_text: str | None = None,
               noise_sigma: float | None = None, markers: str | None = None,
               write_log: bool = False, from_rest: bool = False,
-              fps_text: str | None = None, phase_count: int | None = None) -> Grid:
+              fps_text: str | None = None, phase_count: int | None = None,
+              motion_frame: str | None = None) -> Grid:
         """The grid of the command-line options (each a comma-separated list, None for the
         main job's default: the level's is figure for motions and joints for figures), every
         name checked."""
@@ -262,6 +268,8 @@ class Grid:
         if phase_count is not None and motions is None:
             raise BadInput("--phases applies to --motions: a scripted figure is made at the "
                            "camera's frames")
+        if motion_frame is not None and motions is None:
+            raise BadInput("--motion-frame applies to --motions recordings")
         if motions is not None:
             source, demos = "motion", motion_files(motions)
         else:
@@ -275,14 +283,15 @@ class Grid:
             tuple(names("--backend", backend, BACKENDS.names, DEFAULTS["backend"])),
             tuple(seeds(seeds_text)),
             float(DEFAULTS["noise_sigma"] if noise_sigma is None else noise_sigma),
-            markers, write_log, from_rest, tuple(rates(fps_text)), tuple(phases(phase_count)))
+            markers, write_log, from_rest, tuple(rates(fps_text)), tuple(phases(phase_count)),
+            motion_frame or "body")
         grid.check()
         return grid
 
     def cells(self) -> list[Cell]:
         """Every combination, the demonstration outermost."""
         return [Cell(self.source, demo, lv, pe, ro, inv, be, seed, self.noise_sigma,
-                     self.markers, self.write_log, self.from_rest, fps, phase)
+                     self.markers, self.write_log, self.from_rest, fps, phase, self.motion_frame)
                 for demo, lv, pe, ro, inv, be, fps, phase, seed in itertools.product(
                     self.demos, self.level, self.perception, self.robot, self.inverse,
                     self.backend, self.fps, self.phases, self.seeds)]
@@ -295,7 +304,7 @@ class Grid:
                                                           self.robot, self.inverse,
                                                           self.backend, self.fps):
             Cell(self.source, demo, lv, pe, ro, inv, be, self.seeds[0], self.noise_sigma,
-                 self.markers, fps=fps).config()
+                 self.markers, fps=fps, motion_frame=self.motion_frame).config()
         by_name: dict[str, str] = {}
         for d in self.demos:
             name = Cell(self.source, d, self.level[0], self.perception[0], self.robot[0],

@@ -11,7 +11,8 @@ The columns of ``results.csv`` (`COLUMNS`), in order:
 - the cell: ``cell`` (its id), ``source`` (figure, motion), ``demo`` (the figure, or the motion
   file's path), ``level``, ``perception``, ``robot``, ``inverse``, ``backend``, ``seed``,
   ``noise_sigma``, ``fps`` (the camera rate it ran at: its ``--fps``, or the scene's),
-  ``phase`` (where a recording's first frame fell, of a frame: ``--phases``);
+  ``phase`` (where a recording's first frame fell, of a frame: ``--phases``),
+  ``motion_frame`` (a recording's arm frame: ``--motion-frame``, body or world);
 - its label: ``action``, ``expected_figure``, ``expected_class`` (empty when unknown);
 - how it went: ``status`` (ok, bad-input, error), ``tries`` (how many times a worker started
   it: more than 1 when a worker died under it), ``error`` (one line);
@@ -42,7 +43,7 @@ METRICS_FILE = "metrics.json"
 RESULTS = "results.csv"
 
 PARAMETERS = ("cell", "source", "demo", "level", "perception", "robot", "inverse", "backend",
-              "seed", "noise_sigma", "fps", "phase")
+              "seed", "noise_sigma", "fps", "phase", "motion_frame")
 LABELS = ("action", "expected_figure", "expected_class")
 STATUS = ("status", "tries", "error")
 #: Headline metrics: column -> path in metrics.json (DESIGN.md §8).
@@ -105,7 +106,7 @@ def row(cell: Cell, record: Mapping[str, Any], metrics: Mapping[str, Any] | None
     out.update(cell=cell.id, source=cell.source, demo=cell.demo, level=cell.level,
                perception=cell.perception, robot=cell.robot, inverse=cell.inverse,
                backend=cell.backend, seed=cell.seed, noise_sigma=cell.noise_sigma,
-               fps=cell.camera_fps, phase=cell.phase)
+               fps=cell.camera_fps, phase=cell.phase, motion_frame=cell.motion_frame)
     if label is not None:
         out.update(action=label.action,
                    expected_figure=label.figure.label if label.figure else None,

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from robotlib.gesture.read import hand_path, read_gesture
 from robotlib.gesture.recognise import recognise_path
 from robotlib.gesture.records import Figure, GestureReading
-from robotlib.motion import FigureSpec, load_motion, make_figure
+from robotlib.motion import FRAMES, FigureSpec, load_motion, make_figure
 from robotlib.motion.figures import FIGURES, figure_frames, figure_path, figure_truth
 from vision.errors import BadInput
 
@@ -121,7 +121,8 @@ def _correct(fig: Figure, kind: str, direction: str | None) -> bool:
 
 
 def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg: float = 0.0,
-                   seed: int = 0, phase: float = 0.0) -> list[ClipResult]:
+                   seed: int = 0, phase: float = 0.0, frame: str = "body"
+                   ) -> list[ClipResult]:
     """Read each UTD-MHAD clip (TRC) at ``fps`` and recognise its figure.
 
     Parameters
@@ -132,13 +133,16 @@ def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg:
     seed : seed of the noise (one generator for all clips, in order).
     phase : where the first frame falls after the recording's first sample, in frames
         (0 <= phase < 1).
+    frame : the recorded arm's frame (`robotlib.motion.load_motion`): ``body``, the main
+        job's default, or ``world``.
     """
     rng = np.random.default_rng(seed)
     out = []
     for p in paths:
         action = clip_action(p)
         kind, direction, _ = UTD_ACTIONS[action]
-        motion = load_motion(p, fps=fps, phase_s=phase / fps)
+        motion = load_motion(p, fps=fps, phase_s=phase / fps, frame=frame,
+                             segments_m=(UPPER_ARM_M, FOREARM_M))
         upper, lower = motion.upper, motion.lower
         if noise_deg > 0:
             upper = perturb_directions(upper, noise_deg, rng)
@@ -165,13 +169,14 @@ class PhaseSweep:
         return sum(r.correct for r in self.readings)
 
 
-def phase_sweep(paths: Sequence[str | Path], phases: int = 8, *, fps: float = 15.0
-                ) -> list[PhaseSweep]:
+def phase_sweep(paths: Sequence[str | Path], phases: int = 8, *, fps: float = 15.0,
+                frame: str = "body") -> list[PhaseSweep]:
     """Each clip read at the sampling phases 0, 1/phases, ..., (phases - 1)/phases of a frame
     (`evaluate_clips` at each phase)."""
     if int(phases) != phases or phases < 1:
         raise BadInput(f"phases must be a positive integer, got {phases}")
-    by_phase = [evaluate_clips(paths, fps=fps, phase=k / phases) for k in range(int(phases))]
+    by_phase = [evaluate_clips(paths, fps=fps, phase=k / phases, frame=frame)
+                for k in range(int(phases))]
     return [PhaseSweep(rows[0].clip, rows[0].action, tuple(rows))
             for rows in zip(*by_phase, strict=True)]
 
@@ -283,6 +288,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--phases", type=int, default=0,
                         help="also read every clip at this many sampling phases of a frame")
+    parser.add_argument("--motion-frame", choices=FRAMES, default="body",
+                        help="the recorded arm's frame, as `robotlib imitate --motion-frame` "
+                             "(default body)")
     parser.add_argument("--plots", type=Path, help="write the confusion table and pictures here")
     args = parser.parse_args(argv)
     clips = sorted(args.data.glob("a*_s*_t*.trc"), key=lambda p: (int(p.stem.split("_")[0][1:]),
@@ -293,10 +301,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     if args.phases < 0:
         parser.error(f"--phases must be 0 or more, got {args.phases}")
-    rows = evaluate_clips(clips, noise_deg=args.noise, seed=args.seed)
+    rows = evaluate_clips(clips, noise_deg=args.noise, seed=args.seed, frame=args.motion_frame)
     print(format_clips(rows))
     print()
-    sweep = phase_sweep(clips, args.phases) if args.phases else []
+    sweep = phase_sweep(clips, args.phases, frame=args.motion_frame) if args.phases else []
     if sweep:
         print(format_phase_sweep(sweep))
         print()

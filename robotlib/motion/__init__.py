@@ -35,8 +35,11 @@ from robotlib.motion.resample import (
 )
 from robotlib.motion.roles import ROLES, RoleMap, parse_role_spec, resolve_roles, role_points
 from robotlib.motion.trc import parse_trc, read_trc
+from robotlib.motion.world_frame import FRAMES, arm_directions_in_world
 from vision.errors import BadInput
 
+#: The demonstrator puppet's upper arm and forearm (`ArmGeometry`, DESIGN.md §5).
+DEMONSTRATOR_SEGMENTS_M = (ArmGeometry.upper_arm_m, ArmGeometry.forearm_m)
 READERS = {".trc": read_trc, ".bvh": read_bvh, ".c3d": read_c3d}
 
 
@@ -67,12 +70,24 @@ def arm_motion_from_points(
     max_gap_s: float = DEFAULT_MAX_GAP_S,
     min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
     phase_s: float = 0.0,
+    frame: str = "body",
+    segments_m: tuple[float, float] = DEMONSTRATOR_SEGMENTS_M,
 ) -> ArmMotion:
-    """Point trajectories -> body-frame arm directions resampled to ``fps``, the first frame
-    ``phase_s`` after the first valid sample (`resample_directions`)."""
+    """Point trajectories -> arm directions resampled to ``fps``, the first frame ``phase_s``
+    after the first valid sample (`resample_directions`).
+
+    ``frame`` is ``body`` (the arm's posture in the torso frame of each sample,
+    `body_frame`) or ``world`` (the puppet's arm of ``segments_m`` with its hand where the
+    recorded hand went, in the performer's stance, `world_frame`).
+    """
+    if frame not in FRAMES:
+        raise BadInput(f"unknown motion frame {frame!r}; choose one of {', '.join(FRAMES)}")
     roles = resolve_roles(traj.names, markers, source=traj.source)
     pts = role_points(traj, roles)
-    upper, lower = arm_directions_in_body(**pts)
+    if frame == "world":
+        upper, lower = arm_directions_in_world(**pts, segments_m=segments_m, source=traj.source)
+    else:
+        upper, lower = arm_directions_in_body(**pts)
     times, upper, lower, gap_filled = resample_directions(
         traj.times_s,
         upper,
@@ -87,7 +102,7 @@ def arm_motion_from_points(
         times,
         upper,
         lower,
-        f"{traj.source} [{roles.describe()}]",
+        f"{traj.source} [{roles.describe()}]" + (" world frame" if frame == "world" else ""),
         float(fps),
         gap_filled=gap_filled,
     )
@@ -101,9 +116,12 @@ def load_motion(
     max_gap_s: float = DEFAULT_MAX_GAP_S,
     min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
     phase_s: float = 0.0,
+    frame: str = "body",
+    segments_m: tuple[float, float] = DEMONSTRATOR_SEGMENTS_M,
 ) -> ArmMotion:
     """Load a recorded motion (.trc, .bvh, .c3d) as an `ArmMotion` at ``fps``, the first frame
-    ``phase_s`` after the recording's first valid sample.
+    ``phase_s`` after the recording's first valid sample, in ``frame`` (`body` or `world`, see
+    `arm_motion_from_points`).
 
     ``markers`` overrides role names: a mapping or a ``"ROLE=NAME,..."`` string (roles:
     right_shoulder, right_elbow, right_wrist, left_shoulder, pelvis).
@@ -115,12 +133,16 @@ def load_motion(
         max_gap_s=max_gap_s,
         min_valid_fraction=min_valid_fraction,
         phase_s=phase_s,
+        frame=frame,
+        segments_m=segments_m,
     )
 
 
 __all__ = [
     "DEFAULT_FPS",
+    "DEMONSTRATOR_SEGMENTS_M",
     "FIGURES",
+    "FRAMES",
     "READERS",
     "REGISTRATION_FRAMES",
     "ROLES",

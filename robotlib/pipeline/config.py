@@ -18,6 +18,7 @@ from typing import Any
 
 from robotlib.backends.registry import BACKENDS
 from robotlib.backends.scene import default_scene
+from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion import check_motion_path
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.inverse import INVERSE_MODELS
@@ -55,6 +56,8 @@ class ImitationConfig:
     phase: float = 0.0  # where a recording's first camera frame falls after its first sample,
     # as a fraction of a frame (0 <= phase < 1): chance for a real camera, and at 15 fps it can
     # decide what a three-frame swipe looks like
+    motion_frame: str = "body"  # the recorded arm's frame (robotlib.motion.FRAMES): body, its
+    # posture in the torso of each sample; world, the hand where it went, in the stance
 
     def __post_init__(self) -> None:
         if self.figure is not None and self.figure not in FIGURES:
@@ -80,6 +83,12 @@ class ImitationConfig:
         if self.level not in LEVELS:
             raise BadInput(f"unknown imitation level {self.level!r}; choose one of "
                            f"{', '.join(LEVELS)}")
+        if self.motion_frame not in MOTION_FRAMES:
+            raise BadInput(f"unknown motion frame {self.motion_frame!r}; choose one of "
+                           f"{', '.join(MOTION_FRAMES)}")
+        if self.motion_frame != "body" and self.motion_path is None:
+            raise BadInput("--motion-frame applies to a --motion recording: a scripted figure "
+                           "is made in the puppet's own frame")
         SOURCES.check(self.perception)
         INVERSE_MODELS.check(self.inverse)
         BACKENDS.check(self.backend)
@@ -144,6 +153,7 @@ class ImitationConfig:
             raise BadInput(f"{where}: the recorded configuration is unreadable ({exc})"
                            ) from None
         known = {f.name for f in fields(cls)}
+        d.setdefault("motion_frame", "body")  # logs from before the world frame used the body's
         for k in ("motion_path", "colour_table", "inverse_models"):
             if d.get(k) is not None:
                 d[k] = Path(d[k])

@@ -59,9 +59,11 @@ class Demonstration:
 
 def demonstration(config: ImitationConfig) -> Demonstration:
     """The configured demonstration, with the registration phase first."""
+    arm = load_robot("demonstrator").arm("right")
     if config.motion_path is not None:
         motion = load_motion(config.motion_path, markers=config.markers,
-                             fps=config.camera_fps, phase_s=config.phase / config.camera_fps)
+                             fps=config.camera_fps, phase_s=config.phase / config.camera_fps,
+                             frame=config.motion_frame, segments_m=arm.segment_lengths())
     elif config.figure is not None:
         motion = make_figure(FigureSpec(kind=config.figure, seed=config.seed,
                                         from_rest=config.from_rest), fps=config.camera_fps)
@@ -69,7 +71,6 @@ def demonstration(config: ImitationConfig) -> Demonstration:
         raise BadInput("give a figure or a motion file")
     n_motion = len(motion.times_s)
     motion = with_registration(motion)
-    arm = load_robot("demonstrator").arm("right")
     q = puppet_joints(arm, motion.upper, motion.lower)
     pts = arm.points(q)
     performed = np.arange(len(q)) >= len(q) - n_motion

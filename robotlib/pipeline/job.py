@@ -298,11 +298,14 @@ def config_record(config: ImitationConfig) -> dict[str, Any]:
     """The configuration as metrics.json reports it."""
     workspace = None if config.inverse != "nets" else (
         "given file" if config.inverse_models is not None else config.inverse_workspace)
-    return {"figure": config.figure,
-            "motion": str(config.motion_path) if config.motion_path else None,
-            "perception": config.perception, "robot": config.robot, "backend": config.backend,
-            "inverse": config.inverse, "seed": config.seed, "noise_sigma": config.noise_sigma,
-            "fps": config.camera_fps, "inverse_workspace": workspace}
+    out = {"figure": config.figure,
+           "motion": str(config.motion_path) if config.motion_path else None,
+           "perception": config.perception, "robot": config.robot, "backend": config.backend,
+           "inverse": config.inverse, "seed": config.seed, "noise_sigma": config.noise_sigma,
+           "fps": config.camera_fps, "inverse_workspace": workspace}
+    if config.motion_path is not None:  # how the recording was read
+        out.update(phase=config.phase, motion_frame=config.motion_frame)
+    return out
 
 
 def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: ImitationConfig
