@@ -274,3 +274,31 @@ def test_the_upper_arm_is_known_without_the_wrist() -> None:
     thesis = OrthographicEstimator()
     thesis.register([exact_markers(s) for s in REGISTRATION])
     assert thesis.upper_directions(exact_markers(REGISTRATION[0])).shape == (0, 3)
+
+
+def test_strong_area_evidence_moves_the_filter_off_a_branch_its_prediction_favours() -> None:
+    """A forearm the filter holds on the wrong root after the roots met (a3_s1_t1 at rest, in
+    the world frame): the roots are 43 deg apart, the prediction from the filter's own track
+    lies on the wrong one, and the blob's area favours the other by 13 nats. The default model
+    moves there in one frame; a motion scale of 10 deg held the wrong root (9 nats against
+    it)."""
+    from vision.depth_branch import BranchModel, branch_step
+
+    near = np.array([0.0, -1.0, 0.0])
+    far = np.array([np.sin(np.radians(43.0)), -np.cos(np.radians(43.0)), 0.0])
+    t_far, reg_area, reg_range, sd = 2.1, 250.0, 2.0, 0.03
+    area = reg_area * (reg_range / t_far) ** 2  # the blob the far root predicts
+    # the near root, nearer the camera, predicts a blob larger by 13 nats' worth of ln(area)
+    t_near = reg_range / np.exp(0.5 * (np.log(area / reg_area) + np.sqrt(2.0 * 13.0) * sd))
+    assert t_near < t_far
+    belief = (1.0 - 1e-3, 1e-3)  # confidently on the near root
+    m = BranchModel()
+    near_p, far_p = branch_step(*belief, near, far, t_near, t_far, area, reg_area, reg_range,
+                                sd, near, m.switch_scale_deg, m.area_weight, m.motion_scale_deg)
+    assert far_p > 0.9
+    held = branch_step(*belief, near, far, t_near, t_far, area, reg_area, reg_range, sd, near,
+                       m.switch_scale_deg, m.area_weight, 10.0)
+    assert held[0] > 0.9  # the old motion scale keeps the wrong root
+    no_area = branch_step(*belief, near, far, t_near, t_far, area, reg_area, reg_range, sd,
+                          near, m.switch_scale_deg, 0.0, m.motion_scale_deg)
+    assert no_area[0] > 0.99  # without the area cue continuity keeps the branch

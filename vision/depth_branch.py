@@ -44,7 +44,12 @@ class BranchModel:
 
     switch_scale_deg: float = 10.0
     area_weight: float = 1.0  # 0 disables the area cue
-    motion_scale_deg: float = 10.0
+    # A tie-breaker only: the prediction comes from the branch the filter is on, so a strong
+    # motion term holds a wrong branch once the roots part. At 10 deg a candidate 43 deg from the
+    # prediction paid 9 nats, outweighing several frames of area evidence: over the 55 UTD logs
+    # in the world frame 41 frames were off by more than 20 deg (mean 2.35 deg), against 20
+    # (1.65) at 20 deg; in the body frame max 55.8 -> 16.0 deg; the 26 scripted logs unchanged.
+    motion_scale_deg: float = 20.0
 
 
 @njit(cache=True, nogil=True)

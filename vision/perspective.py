@@ -185,7 +185,7 @@ class PerspectiveEstimator(StickFigureEstimator):
 
     def __init__(self, camera: Camera, n_register: int = 10, switch_scale_deg: float = 10.0,
                  area_weight: float = 1.0, min_log_area_sd: float = 0.03,
-                 motion_scale_deg: float = 10.0) -> None:
+                 motion_scale_deg: float = 20.0) -> None:
         if not isinstance(camera, Camera):
             raise BadInput("the perspective method needs a Camera")
         super().__init__(n_register, min_log_area_sd)
