@@ -28,7 +28,13 @@ from numpy.typing import NDArray
 from robotlib.gesture.read import hand_path, read_gesture
 from robotlib.gesture.recognise import recognise_path
 from robotlib.gesture.records import Figure, GestureReading
-from robotlib.motion import FRAMES, FigureSpec, load_motion, make_figure
+from robotlib.motion import (
+    DEMONSTRATOR_SEGMENTS_M,
+    FRAMES,
+    FigureSpec,
+    load_motion,
+    make_figure,
+)
 from robotlib.motion.figures import FIGURES, figure_frames, figure_path, figure_truth
 from vision.errors import BadInput
 
@@ -43,8 +49,8 @@ UTD_ACTIONS: dict[str, tuple[str, str | None, str]] = {
     "a10": ("circle", "ccw", "draw circle counter-clockwise"),
     "a11": ("triangle", None, "draw triangle"),
 }
-UPPER_ARM_M = 0.30  # the demonstrator puppet's segments (DESIGN.md §5), to make a hand path
-FOREARM_M = 0.27
+# the demonstrator puppet's segments (DESIGN.md §5), to make a hand path
+UPPER_ARM_M, FOREARM_M = DEMONSTRATOR_SEGMENTS_M
 
 
 @dataclass(frozen=True, eq=False)

@@ -153,7 +153,6 @@ class ImitationConfig:
             raise BadInput(f"{where}: the recorded configuration is unreadable ({exc})"
                            ) from None
         known = {f.name for f in fields(cls)}
-        d.setdefault("motion_frame", "body")  # logs from before the world frame used the body's
         for k in ("motion_path", "colour_table", "inverse_models"):
             if d.get(k) is not None:
                 d[k] = Path(d[k])
