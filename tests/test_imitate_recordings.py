@@ -183,6 +183,23 @@ def test_a_swipe_in_the_world_frame_is_the_line_its_hand_drew(tmp_path):
     assert again["drawing"]["demo_figure"] == world["drawing"]["demo_figure"]
 
 
+@pytest.mark.skipif(not CLIPS, reason=f"UTD-MHAD clips not found at {UTD}")
+def test_the_camera_says_which_marker_it_lost(tmp_path):
+    """a1_s1_t3 in the world frame, through the camera: the hand swipes across the chest, the
+    upper arm points away from the camera behind the demonstrator, and the elbow marker is
+    hidden by the torso's edge beside the shoulder marker. metrics.json names the joint; the
+    oracle, which sees no markers, loses none."""
+    clip = str(UTD / "a1_s1_t3.trc")
+    args = ("--motion", clip, "--motion-frame", "world", "--inverse", "closed-form",
+            "--backend", "kinematic")
+    m = imitate(tmp_path, "camera", *args)
+    status, unseen = m["frames"]["status"], m["frames"]["markers_unseen"]
+    assert unseen["elbow"] >= 1 and unseen["shoulder"] == 0
+    assert sum(unseen.values()) >= status.get("missing", 0) + status.get("ambiguous", 0)
+    oracle = imitate(tmp_path, "oracle", *args, "--perception", "oracle")
+    assert oracle["frames"]["markers_unseen"] == {"shoulder": 0, "elbow": 0, "wrist": 0}
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not CLIPS, reason=f"UTD-MHAD clips not found at {UTD}")
 @pytest.mark.parametrize("clip", CLIPS, ids=[c.stem for c in CLIPS])
@@ -190,5 +207,8 @@ def test_every_utd_clip_runs_end_to_end(tmp_path, clip):
     m = imitate(tmp_path, clip.stem, "--motion", str(clip))
     assert m["config"]["inverse_workspace"] == "wide"
     assert m["frames"]["with_figure"] >= 0.5 * m["frames"]["demonstration"]
+    status, unseen = m["frames"]["status"], m["frames"]["markers_unseen"]
+    # every frame without a figure for want of a marker names the joint it lost
+    assert sum(unseen.values()) >= status.get("missing", 0) + status.get("ambiguous", 0)
     assert m["perception"]["stick_error_deg"]["overall"]["mean"] < 5.0
     assert m["drawing"]["robot_class"] in ("hline", "vline", "circle", "other")

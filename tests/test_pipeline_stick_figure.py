@@ -127,3 +127,25 @@ def test_a_gap_with_the_elbow_seen_takes_its_upper_arm_from_the_markers() -> Non
                                    stick_directions(plain[t].stick)[1])
     assert bridge_gaps(frames, upper=lambda m: np.zeros((0, 3)))[5].stick.tolist() == \
         plain[5].stick.tolist()
+
+
+def test_markers_unseen_counts_each_joint_the_camera_lost() -> None:
+    """Which marker was lost, by joint: a bridged frame still counts (its marker was not
+    seen), an ambiguous marker counts, and frames without markers (the oracle's, a lost
+    frame) count for none."""
+    from robotlib.pipeline.records import Perception
+    from vision.markers import Marker, Markers
+
+    m = Marker((1.0, 1.0), 5.0)
+    no_elbow = Markers(m, None, m, ("ok", "missing", "ok"))
+    neither = Markers(m, None, None, ("ok", "ambiguous", "missing"))
+    seen = Markers(m, m, m, ("ok", "ok", "ok"))
+    nan = np.full(4, np.nan)
+    frames = (PerceivedFrame(np.zeros(4), "ok", markers=seen),
+              PerceivedFrame(nan, "missing", markers=no_elbow),
+              PerceivedFrame(np.zeros(4), "interpolated", markers=no_elbow),
+              PerceivedFrame(nan, "missing", markers=neither),
+              PerceivedFrame(np.zeros(4), "oracle"),
+              PerceivedFrame(nan, "lost"))
+    assert Perception(frames).markers_unseen == {"shoulder": 0, "elbow": 3, "wrist": 1}
+    assert Perception(()).markers_unseen == {"shoulder": 0, "elbow": 0, "wrist": 0}

@@ -337,7 +337,8 @@ def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: Imita
     return Metrics(
         config=config_record(config),
         frames=FrameCounts(demo.n_frames, demo.registration_frames, int(demo.drawing.sum()),
-                           n_seen, watched.perception.status_counts),
+                           n_seen, watched.perception.status_counts,
+                           watched.perception.markers_unseen),
         perception=perception,
         reproduction=ReproductionMetrics(reproduction, int(len(rep.targets.q)),
                                          int(ex.reached_in_time.sum()),

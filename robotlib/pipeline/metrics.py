@@ -75,6 +75,7 @@ class FrameCounts:
     demonstration: int
     with_figure: int
     status: dict[str, int]
+    markers_unseen: dict[str, int]  # by joint, frames its marker was missing or ambiguous
 
 
 @dataclass(frozen=True)

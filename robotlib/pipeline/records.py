@@ -22,7 +22,7 @@ from robotlib.log.schema import CameraModel
 from vision.blobs import Blob
 from vision.camera import Camera
 from vision.frame import YUV422Frame
-from vision.markers import Markers
+from vision.markers import JOINTS, OK, Markers
 
 REGISTERING = "registering"
 INTERPOLATED = "interpolated"
@@ -100,6 +100,18 @@ class Perception:
         out: dict[str, int] = {}
         for p in self.frames:
             out[p.status] = out.get(p.status, 0) + 1
+        return out
+
+    @property
+    def markers_unseen(self) -> dict[str, int]:
+        """By joint, the frames in which its marker was missing or ambiguous (which marker the
+        camera lost, not only that a figure was lost: e.g. the elbow hidden while the upper arm
+        points away). Frames without markers (the oracle's, those a log lost) count for none."""
+        out = dict.fromkeys(JOINTS, 0)
+        for p in self.frames:
+            if p.markers is not None:
+                for joint, status in zip(JOINTS, p.markers.joint_status, strict=True):
+                    out[joint] += status != OK
         return out
 
     @property
