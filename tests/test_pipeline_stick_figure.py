@@ -149,3 +149,74 @@ def test_markers_unseen_counts_each_joint_the_camera_lost() -> None:
               PerceivedFrame(nan, "lost"))
     assert Perception(frames).markers_unseen == {"shoulder": 0, "elbow": 3, "wrist": 1}
     assert Perception(()).markers_unseen == {"shoulder": 0, "elbow": 0, "wrist": 0}
+
+
+def _swing(n: int, hidden: set[int]) -> tuple[list[PerceivedFrame], np.ndarray, dict]:
+    """A rigid arm (the elbow bent, so the hand stays at one distance from the shoulder)
+    swinging about the shoulder, seen by a camera behind it; in the ``hidden`` frames the elbow
+    marker is missing and the arm swings further out, which no interpolation sees. Returns
+    the frames, the true sticks and the wrist ray of each hidden frame."""
+    from vision.estimate import WristRay
+    from vision.markers import Marker, Markers
+    from vision.stick_figure import direction_to_rq
+
+    lengths = (0.30, 0.27)
+    shoulder, camera = np.array([2.0, -0.2, 0.0]), np.array([0.0, -0.5, 0.1])
+    truth, rays, frames = np.zeros((n, 4)), {}, []
+    for i in range(n):
+        a = np.radians(-60 + 12 * i + 40 * (i in hidden))  # out and back while hidden
+        u = np.array([np.cos(a), np.sin(a), -0.3])
+        u /= np.linalg.norm(u)
+        lo = np.array([np.cos(a + 0.9), np.sin(a + 0.9), -0.1])
+        lo /= np.linalg.norm(lo)
+        truth[i] = np.concatenate([direction_to_rq(u), direction_to_rq(lo)])
+        m = Marker((1.0, 1.0), 5.0)
+        if i in hidden:
+            hand = shoulder + lengths[0] * u + lengths[1] * lo
+            ray = (hand - camera) / np.linalg.norm(hand - camera)
+            rays[i] = WristRay(shoulder, camera, ray, lengths)
+            markers = Markers(m, None, m, ("ok", "missing", "ok"))
+            frames.append(PerceivedFrame(np.full(4, np.nan), "missing", markers=markers))
+        else:
+            frames.append(PerceivedFrame(truth[i], "ok", markers=Markers(m, m, m, ("ok",) * 3)))
+    return frames, truth, rays
+
+
+def _hand(stick: np.ndarray) -> np.ndarray:
+    from vision.stick_figure import stick_directions
+
+    d = stick_directions(stick)
+    return 0.30 * d[0] + 0.27 * d[1]
+
+
+def test_a_gap_with_the_wrist_seen_puts_the_hand_on_its_ray() -> None:
+    """The elbow hidden for 4 frames (more than the 3 that are ever guessed), the shoulder
+    and the wrist seen: the hand goes on the wrist's ray at the interpolated distance from the
+    shoulder (here constant, so exactly where it was), where the interpolated hand misses the
+    swing out; the elbow is where the two segments reach the hand."""
+    hidden = {5, 6, 7, 8}
+    frames, truth, rays = _swing(14, hidden)
+    assert [f.status for f in bridge_gaps(frames)][5:9] == ["missing"] * 4  # too long to guess
+    out = bridge_gaps(frames, wrist=lambda m: rays[next(k for k in hidden
+                                                         if frames[k].markers is m)])
+    guessed = bridge_gaps(frames, max_gap=4)  # what plain interpolation would have drawn
+    for k in sorted(hidden):
+        assert out[k].status == "interpolated"
+        assert np.linalg.norm(_hand(out[k].stick) - _hand(truth[k])) < 1e-6
+        assert np.linalg.norm(_hand(guessed[k].stick) - _hand(truth[k])) > 0.01
+    assert out[4] is frames[4] and out[9] is frames[9]
+
+
+def test_the_wrist_ray_bridges_only_what_it_measures() -> None:
+    """More than twice the guessable gap is never bridged, nor a gap whose rays miss the
+    hand's reach (then it would all be guessed); a wrist seen without a ray counts as a guess."""
+    from vision.estimate import WristRay
+
+    frames, _, rays = _swing(20, set(range(4, 11)))  # 7 frames
+    assert all(f.status == "missing" for f in bridge_gaps(
+        frames, wrist=lambda m: next(iter(rays.values())))[4:11])
+    frames, _, rays = _swing(14, {5, 6, 7, 8})
+    away = next(iter(rays.values()))
+    away = WristRay(away.shoulder, away.origin, -away.direction, away.lengths)  # behind the camera
+    assert all(f.status == "missing" for f in bridge_gaps(frames, wrist=lambda m: away)[5:9])
+    assert all(f.status == "missing" for f in bridge_gaps(frames, wrist=lambda m: None)[5:9])

@@ -276,6 +276,35 @@ def test_the_upper_arm_is_known_without_the_wrist() -> None:
     assert thesis.upper_directions(exact_markers(REGISTRATION[0])).shape == (0, 3)
 
 
+def test_the_wrist_ray_is_known_without_the_elbow() -> None:
+    """With the elbow hidden, the perspective method still places the shoulder and the wrist
+    marker's ray: the true wrist is on it, at the true hand's distance from the shoulder (in
+    registration units, scaled by the registered arm); the thesis method cannot tell."""
+    from dataclasses import replace
+
+    from vision.stick_figure import rq_to_direction
+
+    est = PerspectiveEstimator(NAO_CAMERA)
+    est.register([exact_markers(s, NAO_CAMERA) for s in REGISTRATION])
+    before = est._state.copy()
+    for s in circle_trajectory(12):
+        hidden = replace(exact_markers(s, NAO_CAMERA), elbow=None,
+                         joint_status=("ok", "missing", "ok"))
+        ray = est.wrist_ray(hidden)
+        assert ray is not None and ray.lengths == est.registration_.length
+        l1, l2 = ray.lengths
+        hand = l1 * rq_to_direction(s[:2]) + l2 * rq_to_direction(s[2:])
+        to_hand = ray.shoulder + hand - ray.origin
+        assert np.linalg.norm(np.cross(to_hand, ray.direction)) < 1e-6 * np.linalg.norm(to_hand)
+        assert to_hand @ ray.direction > 0
+    np.testing.assert_array_equal(est._state, before)  # the filter is not touched
+    no_wrist = replace(exact_markers(REGISTRATION[0]), wrist=None)
+    assert est.wrist_ray(no_wrist) is None
+    thesis = OrthographicEstimator()
+    thesis.register([exact_markers(s) for s in REGISTRATION])
+    assert thesis.wrist_ray(exact_markers(REGISTRATION[0])) is None
+
+
 def test_strong_area_evidence_moves_the_filter_off_a_branch_its_prediction_favours() -> None:
     """A forearm the filter holds on the wrong root after the roots met (a3_s1_t1 at rest, in
     the world frame): the roots are 43 deg apart, the prediction from the filter's own track

@@ -43,6 +43,18 @@ FLAG_TOUCHING = "touching"
 
 
 @dataclass(frozen=True)
+class WristRay:
+    """A frame's shoulder point and its wrist marker's ray, in V and registration units: the
+    wrist is at ``origin + t * direction`` for some t > 0, ``lengths`` (upper, lower arm) from
+    the shoulder along the arm."""
+
+    shoulder: NDArray[np.float64]  # (3,)
+    origin: NDArray[np.float64]  # (3,) the camera's optical centre
+    direction: NDArray[np.float64]  # (3,) unit
+    lengths: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class Registration:
     """What registration learnt; units: px for the thesis method, registration units (the
     registered plane at distance 1 ahead of the camera) for the perspective one, whose fields
@@ -160,6 +172,12 @@ class StickFigureEstimator(ABC):
         if flag:
             flags.append(flag)
         return StickFigure.from_directions(dirs[0], dirs[1]), "+".join(flags) or OK
+
+    def wrist_ray(self, markers: Markers) -> WristRay | None:
+        """For a frame whose elbow is not seen: the shoulder's point and the wrist marker's ray
+        (`WristRay`), or None where the method cannot place them (this one, or the shoulder or
+        the wrist not seen). The temporal filter is neither read nor updated."""
+        return None
 
     def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
         """The upper arm's possible unit directions (K, 3) in V from the shoulder and elbow

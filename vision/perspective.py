@@ -28,6 +28,7 @@ from vision.estimate import (
     FLAG_RAY_MISSED,
     Registration,
     StickFigureEstimator,
+    WristRay,
     float2,
     float3,
 )
@@ -223,6 +224,21 @@ class PerspectiveEstimator(StickFigureEstimator):
             self._state = np.zeros(19)  # no branch known; the registration's directions
             self._state[ST_HISTORY:ST_HISTORY + 6] = np.ravel(reg.directions)
             self._state[ST_N_HISTORY] = 1
+
+    def wrist_ray(self, markers: Markers) -> WristRay | None:
+        """The shoulder on its ray in the registered plane and the wrist marker's ray (the
+        module doc), for a frame whose elbow is hidden."""
+        reg, s, w = self.registration_, markers.shoulder, markers.wrist
+        if reg is None or s is None or w is None:
+            return None
+        pix = np.array([s.centre_px, w.centre_px], dtype=float)
+        if not np.all(np.isfinite(pix)):
+            return None
+        rays = self.camera.ray(pix)
+        if rays[0, 0] <= 1e-9:
+            return None
+        c = self.camera.position_m
+        return WristRay(c + rays[0] * (reg.plane_offset / rays[0, 0]), c, rays[1], reg.length)
 
     def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
         """Both roots of the elbow on its ray at l1 from the shoulder (the module doc), as

@@ -153,7 +153,8 @@ def perceive(observations: Any, config: ImitationConfig, n_register: int,
     finder = getattr(source, "finder", None)
     tracking = finder.counts.as_dict() if finder is not None else None
     return Perception(bridge_gaps(frames, max_gap_frames(config.camera_fps),
-                                  source.upper_directions), tracking, source.segment_lengths())
+                                  source.upper_directions, source.wrist_ray),
+                      tracking, source.segment_lengths())
 
 
 def watch(config: ImitationConfig, sink: messages.Sink | None = None,
