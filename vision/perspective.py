@@ -228,38 +228,43 @@ class PerspectiveEstimator(StickFigureEstimator):
     def wrist_ray(self, markers: Markers) -> WristRay | None:
         """The shoulder on its ray in the registered plane and the wrist marker's ray (the
         module doc), for a frame whose elbow is hidden."""
-        reg, s, w = self.registration_, markers.shoulder, markers.wrist
-        if reg is None or s is None or w is None:
+        seen = self._shoulder_and_ray(markers, "wrist")
+        if seen is None:
             return None
-        pix = np.array([s.centre_px, w.centre_px], dtype=float)
+        shoulder, ray, length = seen
+        return WristRay(shoulder, self.camera.position_m, ray, length)
+
+    def _shoulder_and_ray(self, markers: Markers, joint: str) -> tuple[
+            NDArray[np.float64], NDArray[np.float64], tuple[float, float]] | None:
+        """The shoulder on its ray in the registered plane, ``joint``'s marker ray and the
+        registered lengths; None before registration, without either marker, or with a
+        shoulder ray that does not point forward."""
+        reg, s, m = self.registration_, markers.shoulder, markers.marker(joint)
+        if reg is None or s is None or m is None:
+            return None
+        pix = np.array([s.centre_px, m.centre_px], dtype=float)
         if not np.all(np.isfinite(pix)):
             return None
         rays = self.camera.ray(pix)
         if rays[0, 0] <= 1e-9:
             return None
-        c = self.camera.position_m
-        return WristRay(c + rays[0] * (reg.plane_offset / rays[0, 0]), c, rays[1], reg.length)
+        shoulder = self.camera.position_m + rays[0] * (reg.plane_offset / rays[0, 0])
+        return shoulder, rays[1], reg.length
 
     def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
         """Both roots of the elbow on its ray at l1 from the shoulder (the module doc), as
         the upper arm's directions (2, 3); the closest point when the ray misses (1, 3)."""
-        reg, s, e = self.registration_, markers.shoulder, markers.elbow
-        if reg is None or s is None or e is None:
+        seen = self._shoulder_and_ray(markers, "elbow")
+        if seen is None:
             return np.zeros((0, 3))
-        pix = np.array([s.centre_px, e.centre_px], dtype=float)
-        if not np.all(np.isfinite(pix)):
-            return np.zeros((0, 3))
-        rays = self.camera.ray(pix)
-        if rays[0, 0] <= 1e-9:
-            return np.zeros((0, 3))
+        shoulder, ray, length = seen
         c = self.camera.position_m
-        shoulder = c + rays[0] * (reg.plane_offset / rays[0, 0])
         o = c - shoulder
-        b = float(rays[1] @ o)
-        disc = b * b - (float(o @ o) - reg.length[0] ** 2)
+        b = float(ray @ o)
+        disc = b * b - (float(o @ o) - length[0] ** 2)
         roots = [-b] if disc < 0 else [t for t in (-b - math.sqrt(disc), -b + math.sqrt(disc))
                                         if t > 0]
-        seg = np.array([c + t * rays[1] - shoulder for t in roots]).reshape(-1, 3)
+        seg = np.array([c + t * ray - shoulder for t in roots]).reshape(-1, 3)
         norm = np.linalg.norm(seg, axis=1)
         return seg[norm > 0] / norm[norm > 0, None]
 
