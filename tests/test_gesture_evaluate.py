@@ -159,8 +159,10 @@ def test_all_clips_meet_the_targets():
 
 
 # Readings right at 8 sampling phases of a frame, per action (of 8 phases x the action's clips):
-# regression floors, measured (`python -m robotlib.gesture.evaluate --phases 8`).
-ACHIEVED_OVER_PHASES = {"a1": 49, "a2": 63, "a3": 61, "a8": 55, "a9": 64, "a10": 63, "a11": 57}
+# regression floors, measured (`python -m robotlib.gesture.evaluate --phases 8`). The swing of a
+# straight stroke drawn in the air (`robotlib.gesture.pieces`) moved a1 49 -> 51, a2 63 -> 64,
+# a3 61 -> 62, a8 55 -> 54 and a11 57 -> 56.
+ACHIEVED_OVER_PHASES = {"a1": 51, "a2": 64, "a3": 62, "a8": 54, "a9": 64, "a10": 63, "a11": 56}
 
 
 @pytest.mark.slow

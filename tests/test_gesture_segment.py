@@ -8,8 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robotlib.gesture import models
+from robotlib.gesture.pieces import PathMeasure, piece_tables
+from robotlib.gesture.plane import frontal_plane
 from robotlib.gesture.read import hand_path, pen_down_strokes, read_gesture
-from robotlib.gesture.segment import find_drawing
+from robotlib.gesture.segment import find_drawing, swing_radius
 from robotlib.motion import FigureSpec, load_motion, make_figure
 from robotlib.motion.figures import FIGURES, figure_frames, figure_truth
 from vision.errors import BadInput
@@ -184,3 +187,53 @@ def test_a_closed_figure_is_drawn_from_its_spans_start_to_its_end(clip):
     assert r.part.span is not None
     assert r.part.strokes[0][0] == r.part.first and r.part.strokes[-1][1] == r.part.last
     assert sum(len(s) for s in pen_down_strokes(r)) == len(r.path_uv_m)
+
+
+def _swipe_about_the_shoulder(radius_m: float, half_angle_deg: float, n: int = 9):
+    """A straight-armed swipe: the hand swung about the vertical through the shoulder, at the
+    shoulder's height. Seen from the front it is a straight line; its ends come back towards
+    the body by the swing's sagitta."""
+    az = np.radians(np.linspace(-half_angle_deg, half_angle_deg, n))
+    return radius_m * np.stack([np.cos(az), np.sin(az), np.zeros_like(az)], axis=1)
+
+
+@pytest.mark.parametrize("radius_m", [0.45, 0.55])
+def test_a_straight_stroke_may_bow_back_as_the_arm_swings(radius_m):
+    swipe = _swipe_about_the_shoulder(radius_m, 60.0)
+    plane = frontal_plane([float(np.median(swipe[:, 0])), 0.0, 0.0])
+    q, depth = plane.project(swipe), plane.depth(swipe)
+    step = np.linalg.norm(np.diff(swipe, axis=0), axis=1)
+    size = float(np.ptp(q[:, 0]))
+    tau, tau_d = models.tolerances(size, 0.0)
+    assert np.ptp(q[:, 1]) < 1e-9 and np.ptp(depth) > tau_d  # straight, and out of the plane
+    whole = (0, len(swipe) - 1)
+    flat = piece_tables(PathMeasure(q, depth, step, tau, tau_d))
+    swung = piece_tables(PathMeasure(q, depth, step, tau, tau_d, swing_radius(swipe)))
+    assert swung.cost[whole] < 0.02 * step.sum()  # the swing explains its own swipe
+    assert flat.cost[whole] > 0.2 * step.sum()  # in the plane, its ends are unexplained
+    # the swing is an alternative, never a charge: no piece costs more with it
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        pts = swipe + rng.normal(0.0, 0.03, swipe.shape)
+        pq, pd = plane.project(pts), plane.depth(pts)
+        ps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        with_swing = piece_tables(PathMeasure(pq, pd, ps, tau, tau_d, swing_radius(pts))).cost
+        without = piece_tables(PathMeasure(pq, pd, ps, tau, tau_d)).cost
+        upper = np.triu(np.ones_like(without, dtype=bool), 1)
+        assert np.all(with_swing[upper] <= without[upper] + 1e-12)
+
+
+def test_swing_radius_is_the_hands_distance_where_it_draws():
+    path = np.concatenate([np.tile([[0.0, 0.0, -0.55]], (5, 1)),
+                           _swipe_about_the_shoulder(0.5, 45.0)])
+    assert swing_radius(path) == pytest.approx(0.5)
+
+
+@needs_utd
+def test_a_swipe_s_ends_that_swing_back_stay_in_the_cross():
+    # a8_s1_t1 in the world frame: the second stroke swings back at its ends; judged flat,
+    # they went to the retreat and the X was read as `other`
+    motion = load_motion(UTD / "a8_s1_t1.trc", fps=15.0, frame="world", segments_m=(0.30, 0.27))
+    path = hand_path(motion, 0.30, 0.27)
+    assert read_gesture(path, in_air=True).figure.kind == "cross"
+    assert read_gesture(path).figure.kind == "other"  # as if drawn flat on a board

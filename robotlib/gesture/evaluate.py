@@ -154,7 +154,7 @@ def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg:
             upper = perturb_directions(upper, noise_deg, rng)
             lower = perturb_directions(lower, noise_deg, rng)
         path = UPPER_ARM_M * upper + FOREARM_M * lower
-        reading = read_gesture(path)
+        reading = read_gesture(path, in_air=True)
         f = reading.figure
         out.append(ClipResult(Path(p).stem, action, kind, direction, f.kind, f.direction,
                               f.corners, reading.part.first, reading.part.last, len(path),

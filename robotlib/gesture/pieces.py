@@ -12,6 +12,8 @@ step (N - 1,). For every piece (i, j), i < j, of consecutive points:
   nothing and a step the piece does not explain costs its length; travel along the piece
   beyond its own length (going back and forth along it) is not explained either. Travel is
   measured along the piece, so that jitter across it does not count as going back and forth.
+  A hand path's straight piece may also bow back out of the plane as a swing of the arm about
+  the shoulder does (`_swing_depth`): a wide swipe's ends come back towards the body.
 
 A chain of k consecutive pieces (a polyline with free corners) from a to b is found for all
 (a, b) at once by dynamic programming (Bellman 1961, "On the approximation of curves by line
@@ -37,6 +39,9 @@ class PathMeasure:
     step : (N - 1,) length of each step as it is charged (3-D for hand paths), metres.
     tau : in-plane tolerance, metres: a point this far from a model is unexplained.
     tau_depth : out-of-plane tolerance, metres.
+    swing_radius_m : for a hand path, the radius of the hand's swing about the shoulder: a
+        straight stroke may bow back out of the plane as a swing of that radius does (None:
+        strokes lie in the plane, as a board's do).
     """
 
     q: NDArray[np.float64]
@@ -44,6 +49,7 @@ class PathMeasure:
     step: NDArray[np.float64]
     tau: float
     tau_depth: float
+    swing_radius_m: float | None = None
 
     @property
     def n(self) -> int:
@@ -138,10 +144,10 @@ def piece_tables(m: PathMeasure, max_arc_turn_rad: float = 0.0, arc_price_m: flo
         s = dx * ex[:, None] + dy * ey[:, None]  # (J, K) position along the line
         r = np.abs(dy * ex[:, None] - dx * ey[:, None])  # distance from the line
         inside = k[None, :] <= j[:, None]  # point k belongs to piece (i, j)
-        rho = _rho(m, r, i)
-        rho_part = _residual_cost(m, rho, inside, i)
         smax = np.max(np.where(inside, s, -np.inf), axis=1)
         smin = np.min(np.where(inside, s, np.inf), axis=1)
+        rho = _rho(m, r, i, _swing_depth(m, s, 0.5 * (smin + smax), inside, i))
+        rho_part = _residual_cost(m, rho, inside, i)
         line = rho_part + np.maximum(_travel(rho, inside, s) - (smax - smin), 0.0)
         best = line
         if max_arc_turn_rad > 0:
@@ -159,9 +165,35 @@ def piece_tables(m: PathMeasure, max_arc_turn_rad: float = 0.0, arc_price_m: flo
     return PieceTables(cost, line_cost, rho_cost, start, end, mid, axis)
 
 
-def _rho(m: PathMeasure, r: NDArray[np.float64], i: int) -> NDArray[np.float64]:
-    """Robust residuals (J, K) of points i.. at in-plane distances ``r`` from each piece."""
-    return np.minimum((r / m.tau) ** 2 + (m.depth[None, i:] / m.tau_depth) ** 2, 1.0)
+def _swing_depth(m: PathMeasure, s: NDArray[np.float64], s_mid: NDArray[np.float64],
+                 inside: NDArray[np.bool_], i: int) -> NDArray[np.float64] | None:
+    """(J, K) out-of-plane distance of points i.. from each straight piece drawn as a swing.
+
+    A hand that draws a straight stroke by swinging the arm about the shoulder moves on the
+    sphere of its swing: seen from the front the stroke is straight, but its ends come back
+    towards the body by the sagitta, (s - s_mid)^2 / (2 R) at distance s - s_mid from its middle
+    (R the swing's radius: a swipe as wide as the arm is long comes back by an eighth of it at
+    its ends). The swing's middle lies where it fits the piece's points best, within the depth
+    tolerance of the plane: the figure still lies at the drawing's depth. A point is as far
+    from the piece as the nearer of the plane and that swing, so no piece costs more than
+    measured from the plane alone (a stroke drawn flat, on a board or with the elbow). None
+    without a swing radius."""
+    if m.swing_radius_m is None:
+        return None
+    d = m.depth[None, i:]
+    on_swing = d + (s - s_mid[:, None]) ** 2 / (2.0 * m.swing_radius_m)
+    count = np.maximum(inside.sum(axis=1), 1)
+    middle = np.clip(np.where(inside, on_swing, 0.0).sum(axis=1) / count,
+                     -m.tau_depth, m.tau_depth)
+    return np.minimum(np.abs(d), np.abs(on_swing - middle[:, None]))
+
+
+def _rho(m: PathMeasure, r: NDArray[np.float64], i: int,
+         depth: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """Robust residuals (J, K) of points i.. at in-plane distances ``r`` from each piece, and
+    out of the plane by ``depth`` (J, K) (default: each point's distance from the plane)."""
+    d = m.depth[None, i:] if depth is None else depth
+    return np.minimum((r / m.tau) ** 2 + (d / m.tau_depth) ** 2, 1.0)
 
 
 def _residual_cost(m: PathMeasure, rho: NDArray[np.float64], inside: NDArray[np.bool_], i: int

@@ -34,13 +34,16 @@ def hand_path(motion: ArmMotion, upper_arm_m: float, forearm_m: float) -> NDArra
     return motion.joint_points(upper_arm_m, forearm_m)[1]
 
 
-def read_gesture(path_m: ArrayLike) -> GestureReading:
+def read_gesture(path_m: ArrayLike, in_air: bool = False) -> GestureReading:
     """Find, place and recognise the figure in a demonstration's hand path.
 
     Parameters
     ----------
     path_m : (N, 3) the wrist relative to the shoulder, body frame (x forward, y left, z up),
         metres; NaN rows are missing frames.
+    in_air : the hand drew in the air (a recording), not on a board (a scripted demonstrator):
+        a straight stroke may then bow back out of the plane as the arm swings about the
+        shoulder (`robotlib.gesture.pieces`). On a board a stroke is flat.
 
     Returns
     -------
@@ -53,7 +56,7 @@ def read_gesture(path_m: ArrayLike) -> GestureReading:
     BadInput
         See `find_drawing`.
     """
-    part, searched = search_drawing(path_m)
+    part, searched = search_drawing(path_m, in_air)
     points, frames = prepare_path(path_m)
     lo = int(np.searchsorted(frames, part.first))
     hi = int(np.searchsorted(frames, part.last))

@@ -87,6 +87,13 @@ def drawing_depth(points_m: NDArray[np.float64], weights: NDArray[np.float64]) -
     return float(xs[order][np.searchsorted(c, 0.5 * c[-1])])
 
 
+def swing_radius(points_m: NDArray[np.float64]) -> float:
+    """The radius of the hand's swing about the shoulder: the median distance of the hand from
+    the shoulder over the front half of its forward range (where it draws), metres."""
+    x = points_m[:, 0]
+    return float(np.median(np.linalg.norm(points_m[x >= 0.5 * x.max()], axis=1)))
+
+
 def _extent(q: NDArray[np.float64]) -> float:
     """Robust size of a set of points: the diagonal of their 5-95 percentile box, metres."""
     return float(np.linalg.norm(np.percentile(q, 95, axis=0) - np.percentile(q, 5, axis=0)))
@@ -94,13 +101,14 @@ def _extent(q: NDArray[np.float64]) -> float:
 
 def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: DrawingPlane,
             size_m: float, jitter: float, index: NDArray[np.intp],
-            allowed: NDArray[np.bool_] | None = None, kinds: tuple[str, ...] | None = None
-            ) -> Hypothesis | None:
-    """The best hypothesis over the points ``index`` of the path (indices in ``index``)."""
+            allowed: NDArray[np.bool_] | None = None, kinds: tuple[str, ...] | None = None,
+            swing_m: float | None = None) -> Hypothesis | None:
+    """The best hypothesis over the points ``index`` of the path (indices in ``index``);
+    ``swing_m`` the hand's swing radius where it drew in the air (`pieces.PathMeasure`)."""
     n_all = len(points)
     q = plane.project(points[index])
     tau, tau_d = models.tolerances(size_m, jitter)
-    m = PathMeasure(q, plane.depth(points[index]), np.diff(arc[index]), tau, tau_d)
+    m = PathMeasure(q, plane.depth(points[index]), np.diff(arc[index]), tau, tau_d, swing_m)
     tables = piece_tables(m, models.MAX_STROKE_TURN_RAD, models.param_price(tau))
     a, b = np.meshgrid(index, index, indexing="ij")
     sphere = sphere_arc_length(points)
@@ -126,11 +134,11 @@ def _to_frames(h: Hypothesis, index: NDArray[np.intp]) -> Hypothesis:
 
 
 def _best(points: NDArray[np.float64], arc: NDArray[np.float64], plane: DrawingPlane,
-          size_m: float, jitter: float) -> Hypothesis:
+          size_m: float, jitter: float, swing_m: float | None = None) -> Hypothesis:
     n = len(points)
     step = max(1, int(np.ceil(n / MAX_SEARCH_POINTS)))
     coarse = np.unique(np.concatenate([np.arange(0, n, step), [n - 1]]))
-    h = _search(points, arc, plane, size_m, jitter, coarse)
+    h = _search(points, arc, plane, size_m, jitter, coarse, swing_m=swing_m)
     if h is None:
         raise BadInput("hand path: no figure or free-form part could be fitted")
     h = _to_frames(h, coarse)
@@ -142,7 +150,7 @@ def _best(points: NDArray[np.float64], arc: NDArray[np.float64], plane: DrawingP
     near_first = np.abs(window - h.first) <= reach
     near_last = np.abs(window - h.last) <= reach
     allowed = near_first[:, None] & near_last[None, :]
-    fine = _search(points, arc, plane, size_m, jitter, window, allowed, (h.kind,))
+    fine = _search(points, arc, plane, size_m, jitter, window, allowed, (h.kind,), swing_m)
     return _to_frames(fine, window) if fine is not None else h
 
 
@@ -177,13 +185,16 @@ def _trim_pauses(points: NDArray[np.float64], first: int, last: int) -> tuple[in
     return first + a + a2, first + a + b2
 
 
-def find_drawing(path_m: ArrayLike) -> DrawingPart:
+def find_drawing(path_m: ArrayLike, in_air: bool = False) -> DrawingPart:
     """Find the drawing part of a demonstration's hand path.
 
     Parameters
     ----------
     path_m : (N, 3) the hand (wrist) relative to the shoulder, body frame (x forward, y left,
         z up), metres; NaN rows are missing frames.
+    in_air : the hand drew in the air (a recording), not on a board (a scripted demonstrator):
+        a straight stroke may then bow back out of the plane as the arm swings about the
+        shoulder (`robotlib.gesture.pieces`). On a board a stroke is flat.
 
     Returns
     -------
@@ -195,10 +206,10 @@ def find_drawing(path_m: ArrayLike) -> DrawingPart:
     BadInput
         Too few finite frames, a hand that does not move, a path that is not (N, 3).
     """
-    return search_drawing(path_m)[0]
+    return search_drawing(path_m, in_air)[0]
 
 
-def search_drawing(path_m: ArrayLike) -> tuple[DrawingPart, Hypothesis]:
+def search_drawing(path_m: ArrayLike, in_air: bool = False) -> tuple[DrawingPart, Hypothesis]:
     """`find_drawing`, and the search's own figure: the hypothesis that won, fitted on the
     frontal plane (``part.plane``) to its own span, in frames of the valid rows (subtract
     ``prepare_path``'s first frame to index ``part.plane.project`` of those rows)."""
@@ -212,11 +223,12 @@ def search_drawing(path_m: ArrayLike) -> tuple[DrawingPart, Hypothesis]:
     size = _extent(plane.project(points[moving]))
     jitter = models.jitter_m(points)
     seen: set[tuple[int, int]] = set()
-    h = _best(points, arc, plane, size, jitter)
+    swing = swing_radius(points) if in_air else None
+    h = _best(points, arc, plane, size, jitter, swing)
     for _ in range(SEARCH_PASSES - 1):
         seen.add((h.first, h.last))
         size = _extent(plane.project(points[h.first:h.last + 1]))
-        h2 = _best(points, arc, plane, size, jitter)
+        h2 = _best(points, arc, plane, size, jitter, swing)
         if (h2.first, h2.last) in seen:
             h = h2
             break

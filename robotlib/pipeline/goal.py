@@ -88,25 +88,26 @@ class GoalPlan:
 
 
 def read_demonstration(sticks: NDArray[np.float64], performed: NDArray[np.bool_],
-                       lengths: tuple[float, float] | None
+                       lengths: tuple[float, float] | None, in_air: bool = False
                        ) -> tuple[NDArray[np.float64], GestureReading]:
     """The performed frames' hand path and its reading (the drawing part, its plane and its
-    figure); BadInput when no drawing can be read from it."""
+    figure; ``in_air`` for a recording, `robotlib.gesture.read_gesture`); BadInput when no
+    drawing can be read from it."""
     path = hand_path(sticks, lengths)
     path[~np.asarray(performed, dtype=bool)] = np.nan
     try:
-        return path, read_gesture(path)
+        return path, read_gesture(path, in_air)
     except BadInput as exc:
         raise BadInput(f"no drawing could be read from the perceived hand path: {exc}") from None
 
 
 def plan_goal(arm: Arm, level: str, sticks: NDArray[np.float64],
               performed: NDArray[np.bool_], lengths: tuple[float, float] | None,
-              board: BoardPose) -> GoalPlan:
+              board: BoardPose, in_air: bool = False) -> GoalPlan:
     """Steps 6-8 of the path or figure level (see the module doc)."""
     if level not in (PATH, FIGURE):
         raise BadInput(f"plan_goal draws at the path or figure level, not {level!r}")
-    path, reading = read_demonstration(sticks, performed, lengths)
+    path, reading = read_demonstration(sticks, performed, lengths, in_air)
     if level == FIGURE and reading.figure.kind != "other":
         strokes, drawn_from = tuple(reading.figure.strokes), FIGURE
     else:

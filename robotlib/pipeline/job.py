@@ -235,7 +235,8 @@ def reproduce(watched: Watched, config: ImitationConfig,
         board = place_board(arm, targets.q)
     else:
         plan = plan_goal(arm, config.level, sticks, ok, watched.perception.segment_lengths,
-                         default_scene(config.robot).robot_board)
+                         default_scene(config.robot).robot_board,
+                         in_air=not watched.demo.scripted)
         targets = TargetPoints(arm.joint_names, plan.pen.q, target_demo_frames(plan))
         board = plan.board
     postprocess_s = time.perf_counter() - t0
@@ -277,7 +278,8 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     else:
         with contextlib.suppress(BadInput):
             reading = read_demonstration(watched.perception.sticks, watched.demo.performed,
-                                         watched.perception.segment_lengths)[1]
+                                         watched.perception.segment_lengths,
+                                         in_air=not watched.demo.scripted)[1]
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
