@@ -47,6 +47,12 @@ class Demonstration:
     def registration_frames(self) -> int:
         return self.motion.registration_frames
 
+    @property
+    def in_air(self) -> bool:
+        """The hand drew in the air (a recording), not on the scripted demonstrator's board:
+        how `robotlib.gesture.read_gesture` reads its strokes."""
+        return not self.scripted
+
     def phase(self, i: int) -> str:
         """``registration``, ``transition`` (turning to the motion's first pose),
         ``demonstration`` (drawing) or ``performing`` (the motion, not drawing)."""

@@ -347,7 +347,7 @@ def reference_drawing(demo: Demonstration) -> tuple[NDArray[np.float64] | None, 
     path = demo.wrist_body_m.copy()
     path[~demo.performed] = np.nan
     try:
-        reading = read_gesture(path, in_air=True)  # a recording: drawn in the air
+        reading = read_gesture(path, demo.in_air)
     except BadInput:
         return board_uv(demo.wrist_body_m[demo.performed]), "every performed frame (no " \
             "drawing part could be read from the true hand path)"

@@ -236,7 +236,7 @@ def reproduce(watched: Watched, config: ImitationConfig,
     else:
         plan = plan_goal(arm, config.level, sticks, ok, watched.perception.segment_lengths,
                          default_scene(config.robot).robot_board,
-                         in_air=not watched.demo.scripted)
+                         in_air=watched.demo.in_air)
         targets = TargetPoints(arm.joint_names, plan.pen.q, target_demo_frames(plan))
         board = plan.board
     postprocess_s = time.perf_counter() - t0
@@ -279,7 +279,7 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
         with contextlib.suppress(BadInput):
             reading = read_demonstration(watched.perception.sticks, watched.demo.performed,
                                          watched.perception.segment_lengths,
-                                         in_air=not watched.demo.scripted)[1]
+                                         in_air=watched.demo.in_air)[1]
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
