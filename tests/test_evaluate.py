@@ -87,12 +87,21 @@ def test_sampling_phases_are_a_dimension_of_motion_grids(tmp_path):
 
 def test_the_motion_frame_applies_to_every_cell_of_a_motion_grid(tmp_path):
     (tmp_path / "a9_s1_t1.trc").write_text("")
-    body = fast_grid(motions=[str(tmp_path / "*.trc")]).cells()[0]
-    world = fast_grid(motions=[str(tmp_path / "*.trc")], motion_frame="world").cells()[0]
-    assert body.motion_frame == body.config().motion_frame == "body"
-    assert world.config().motion_frame == "world"
-    assert world.id == body.id.replace("a9_s1_t1.", "a9_s1_t1-world.")
-    assert Cell.from_json(json.loads(json.dumps(world.to_json()))) == world
+    motions = [str(tmp_path / "*.trc")]
+    default = fast_grid(motions=motions, level="figure,joints").cells()
+    assert [c.config().motion_frame for c in default] == ["world", "body"]
+    assert [c.frame for c in default] == ["world", "body"]
+    world = fast_grid(motions=motions, level="figure", motion_frame="world").cells()[0]
+    body = fast_grid(motions=motions, level="figure", motion_frame="body").cells()[0]
+    assert body.config().motion_frame == "body" and world.config().motion_frame == "world"
+    # the frame is in the id only where it is not the level's default
+    assert world.id == default[0].id
+    assert body.id == default[0].id.replace("a9_s1_t1.", "a9_s1_t1-body.")
+    assert world.same_run(default[0]) and not body.same_run(default[0])
+    assert Cell.from_json(json.loads(json.dumps(body.to_json()))) == body
+    # a cell recorded before the frame existed ran in the body frame
+    old = {k: v for k, v in default[0].to_json().items() if k != "motion_frame"}
+    assert Cell.from_json(old).frame == "body"
     with pytest.raises(BadInput, match="--motion-frame applies to --motions"):
         fast_grid(figures="hline", motion_frame="world")
 

@@ -87,15 +87,16 @@ def test_a_phase_sweep_reads_each_clip_at_each_phase(tmp_path):
     from robotlib.gesture.plot import plot_phase_sweep
 
     clips = [UTD / "a1_s1_t4.trc", UTD / "a9_s2_t1.trc"]
-    rows = phase_sweep(clips, 4)
+    rows = phase_sweep(clips, 4, frame="body")
     assert [s.clip for s in rows] == ["a1_s1_t4", "a9_s2_t1"]
     swipe, circle = rows
     # the phases are the frames' times: each phase's drawing part is a different path
     paths = [r.path_m for r in swipe.readings]
     assert all(not np.allclose(paths[0][:20], p[:20]) for p in paths[1:])
-    np.testing.assert_array_equal(paths[0], evaluate_clips(clips[:1])[0].path_m)
-    # measured: the circle reads right at every phase; this swipe runs 30 deg below the
-    # horizontal, and where its three frames fall decides between left and down-left
+    np.testing.assert_array_equal(paths[0], evaluate_clips(clips[:1], frame="body")[0].path_m)
+    # measured: the circle reads right at every phase; in the body frame this swipe runs 30
+    # deg below the horizontal, and where its three frames fall decides between left and
+    # down-left
     assert circle.n_correct == 4
     assert 0 < swipe.n_correct < 4
     assert {r.direction for r in swipe.readings} == {"left", "down-left"}
@@ -125,12 +126,14 @@ def test_plotting_does_not_touch_matplotlib_at_import():
     assert out.stdout.strip() == "False"
 
 
-# What the method achieves on the 55 clips (15 fps), per action: correct clips of the clips.
-# These are regression floors; the targets of 90% per action are checked below, where the
-# known gaps are named.
+# What the method achieves on the 55 clips (15 fps, the world frame, the default), per action:
+# correct clips of the clips. These are regression floors (`python -m robotlib.gesture.evaluate
+# [--noise 2.5 --seed S]`; at 2.5 deg the lower of seeds 0 and 1: with seed 1 a2_s1_t2 and
+# a2_s2_t1 read as 'other', a11_s1_t2 as a square); the targets of 90% per action are checked
+# below.
 ACHIEVED = {
-    0.0: {"a1": 6, "a2": 8, "a3": 8, "a8": 7, "a9": 8, "a10": 7, "a11": 8},
-    2.5: {"a1": 6, "a2": 8, "a3": 7, "a8": 7, "a9": 8, "a10": 7, "a11": 8},
+    0.0: {"a1": 8, "a2": 8, "a3": 7, "a8": 7, "a9": 8, "a10": 8, "a11": 8},
+    2.5: {"a1": 8, "a2": 6, "a3": 7, "a8": 7, "a9": 8, "a10": 8, "a11": 7},
 }
 TARGET = 0.9
 
@@ -150,19 +153,26 @@ def test_all_clips_do_no_worse_than_measured(noise_deg, seed, capsys):
 
 @pytest.mark.slow
 @needs_utd
-@pytest.mark.xfail(reason="below 90%: two a1 s1 swipes of 3 frames at 15 fps fall diagonally "
-                          "(read as down-left); one a10 clip (read as a square); see the "
-                          "measured table", strict=False)
 def test_all_clips_meet_the_targets():
     rates = {a: ok / n for a, (ok, n) in summarise(evaluate_clips(_clips())).items()}
     assert all(rates[a] >= TARGET for a in ("a1", "a2", "a8", "a9", "a10", "a11")), rates
 
 
-# Readings right at 8 sampling phases of a frame, per action (of 8 phases x the action's clips):
-# regression floors, measured (`python -m robotlib.gesture.evaluate --phases 8`). The swing of a
-# straight stroke drawn in the air (`robotlib.gesture.pieces`) moved a1 49 -> 51, a2 63 -> 64,
-# a3 61 -> 62, a8 55 -> 54 and a11 57 -> 56.
-ACHIEVED_OVER_PHASES = {"a1": 51, "a2": 64, "a3": 62, "a8": 54, "a9": 64, "a10": 63, "a11": 56}
+@pytest.mark.slow
+@needs_utd
+@pytest.mark.xfail(reason="below 90% in the body frame: a1_s1_t3 and a1_s1_t4, swipes of 3 "
+                          "frames at 15 fps whose torso turns with the hand, fall diagonally "
+                          "(read as down-left); a10_s2_t1 reads as a square", strict=False)
+def test_all_clips_meet_the_targets_in_the_body_frame():
+    rates = {a: ok / n for a, (ok, n) in summarise(evaluate_clips(_clips(), frame="body")).items()}
+    assert all(rates[a] >= TARGET for a in ("a1", "a2", "a8", "a9", "a10", "a11")), rates
+
+
+# Readings right at 8 sampling phases of a frame, per action (of 8 phases x the action's clips),
+# in the world frame (the default): regression floors, measured (`python -m
+# robotlib.gesture.evaluate --phases 8`). a11_s2_t3, whose left side bends, reads as a square
+# at phases 4/8 and 5/8.
+ACHIEVED_OVER_PHASES = {"a1": 64, "a2": 64, "a3": 63, "a8": 56, "a9": 64, "a10": 64, "a11": 62}
 
 
 @pytest.mark.slow
@@ -175,20 +185,22 @@ def test_all_clips_over_sampling_phases_do_no_worse_than_measured(capsys):
     assert all(got[a] >= floor for a, floor in ACHIEVED_OVER_PHASES.items()), got
 
 
-# The same in the world frame (`--motion-frame world`): measured with
-# `python -m robotlib.gesture.evaluate --phases 8 --motion-frame world`.
-ACHIEVED_OVER_PHASES_WORLD = {"a1": 64, "a2": 64, "a3": 60, "a8": 52, "a9": 64, "a10": 64,
-                              "a11": 62}
+# The same in the body frame (`--motion-frame body`): measured with
+# `python -m robotlib.gesture.evaluate --phases 8 --motion-frame body`. The swing of a straight
+# stroke drawn in the air (`robotlib.gesture.pieces`) moved a1 49 -> 51, a2 63 -> 64, a3 61 ->
+# 62, a8 55 -> 54 and a11 57 -> 56.
+ACHIEVED_OVER_PHASES_BODY = {"a1": 51, "a2": 64, "a3": 62, "a8": 54, "a9": 64, "a10": 63,
+                             "a11": 56}
 
 
 @pytest.mark.slow
 @needs_utd
-def test_all_clips_over_sampling_phases_in_the_world_frame_do_no_worse_than_measured(capsys):
-    rows = phase_sweep(_clips(), 8, frame="world")
+def test_all_clips_over_sampling_phases_in_the_body_frame_do_no_worse_than_measured(capsys):
+    rows = phase_sweep(_clips(), 8, frame="body")
     with capsys.disabled():
-        print(f"\n--- UTD-MHAD at 8 sampling phases, world frame\n{format_phase_sweep(rows)}")
-    got = {a: sum(s.n_correct for s in rows if s.action == a) for a in ACHIEVED_OVER_PHASES_WORLD}
-    assert all(got[a] >= floor for a, floor in ACHIEVED_OVER_PHASES_WORLD.items()), got
+        print(f"\n--- UTD-MHAD at 8 sampling phases, body frame\n{format_phase_sweep(rows)}")
+    got = {a: sum(s.n_correct for s in rows if s.action == a) for a in ACHIEVED_OVER_PHASES_BODY}
+    assert all(got[a] >= floor for a, floor in ACHIEVED_OVER_PHASES_BODY.items()), got
 
 
 @pytest.mark.slow

@@ -22,7 +22,7 @@ def imitate(tmp_path, name, *args):
 
 def test_a_recording_is_sampled_at_its_phase(tmp_path):
     """Half a frame later, each frame of the demonstration lies half way between two of the
-    frames at phase 0."""
+    frames at phase 0 (the recorded posture: the body frame)."""
     from robotlib.pipeline.config import ImitationConfig
     from robotlib.pipeline.demonstration import demonstration
     from vision.stick_figure import angle_between_deg, stick_directions
@@ -30,7 +30,8 @@ def test_a_recording_is_sampled_at_its_phase(tmp_path):
     bvh = tmp_path / "loop.bvh"
     write_arm_bvh(bvh)
     a, b = (stick_directions(d.true_stick[d.performed])[:, 0] for d in (
-        demonstration(ImitationConfig(figure=None, motion_path=bvh, phase=p)) for p in (0, 0.5)))
+        demonstration(ImitationConfig(figure=None, motion_path=bvh, phase=p, motion_frame="body"))
+        for p in (0, 0.5)))
     n = len(b) - 1
     assert len(a) - 1 <= n + 1  # at most the last frame is lost
     step = angle_between_deg(a[:n], a[1:n + 1])
@@ -167,8 +168,8 @@ def test_a_swipe_in_the_world_frame_is_the_line_its_hand_drew(tmp_path):
     frame is recorded in the configuration, so a replay renders the same puppet."""
     clip = str(UTD / "a1_s1_t3.trc")
     args = ("--perception", "oracle", "--inverse", "closed-form", "--backend", "kinematic")
-    body = imitate(tmp_path, "body", "--motion", clip, *args)
-    world = imitate(tmp_path, "world", "--motion", clip, *args, "--motion-frame", "world")
+    body = imitate(tmp_path, "body", "--motion", clip, *args, "--motion-frame", "body")
+    world = imitate(tmp_path, "world", "--motion", clip, *args)  # the figure level's default
     assert body["config"]["motion_frame"] == "body"
     assert world["config"]["motion_frame"] == "world"
     assert body["drawing"]["demo_figure"]["direction"] == "down-left"
@@ -176,7 +177,7 @@ def test_a_swipe_in_the_world_frame_is_the_line_its_hand_drew(tmp_path):
     assert world["drawing"]["demo_figure"]["direction"] == "left"
     assert world["drawing"]["robot_figure"]["direction"] == "left"
     log = tmp_path / "world.mcap"
-    assert main(["record", "--motion", clip, "--motion-frame", "world", "--out", str(log)]) == 0
+    assert main(["record", "--motion", clip, "--out", str(log)]) == 0
     assert main(["replay", str(log), *args, "--out", str(tmp_path / "again")]) == 0
     again = json.loads((tmp_path / "again" / "metrics.json").read_text())
     assert again["config"]["motion_frame"] == "world"

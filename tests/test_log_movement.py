@@ -25,8 +25,10 @@ def test_the_circle_is_found_and_the_registration_left_out():
 @pytest.mark.skipif(not UTD.is_dir(), reason=f"UTD-MHAD clips not found at {UTD}")
 def test_a_recorded_gesture_is_found_apart_from_the_turn_out_of_registration(tmp_path):
     log = tmp_path / "a1.mcap"
+    # the body frame rests still between the turn and the swipe (0-1 deg/s); the world frame
+    # keeps the performer's sway there (10 deg/s), and the two movements merge
     assert main(["record", "--motion", str(UTD / "a1_s1_t1.trc"), "--noise", "0",
-                 "--out", str(log)]) == 0
+                 "--motion-frame", "body", "--out", str(log)]) == 0
     a, b = find_movement(log)
     # 10 registration frames and a 15-frame turn to the clip's first (resting) pose come first
     assert a >= 25 - 3 and b - a >= 10

@@ -155,9 +155,14 @@ def test_the_configuration_takes_the_frame_of_a_recording(tmp_path):
     clip = tmp_path / "clip.trc"
     clip.write_text("")
     base = {"figure": None, "motion_path": clip}
-    assert ImitationConfig(**base).motion_frame == "body"
-    assert ImitationConfig(**base, motion_frame="world").motion_frame == "world"
+    # a drawing is read where the hand went; the joints level copies the posture
+    assert ImitationConfig(**base).motion_frame == "world"
+    assert ImitationConfig(**base, level="path").motion_frame == "world"
+    assert ImitationConfig(**base, level="joints").motion_frame == "body"
+    assert ImitationConfig(**base, motion_frame="body").motion_frame == "body"
+    assert ImitationConfig(**base, level="joints", motion_frame="world").motion_frame == "world"
     assert ImitationConfig().motion_frame == "body"  # a scripted figure
+    assert ImitationConfig(level="figure").motion_frame == "body"
     with pytest.raises(BadInput, match="applies to a --motion recording"):
         ImitationConfig(motion_frame="world")
     with pytest.raises(BadInput, match="unknown motion frame"):

@@ -72,8 +72,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    f"8-bit code values (default {DEFAULTS['noise_sigma']:g})")
     p.add_argument("--markers", help="ROLE=NAME,... names of the recordings' points")
     p.add_argument("--motion-frame", choices=MOTION_FRAMES,
-                   help="the recordings' arm: body (its posture in the torso of each sample, "
-                        "the default) or world (the hand where it went), as robotlib imitate")
+                   help="the recordings' arm: world (the hand where it went; the default at "
+                        "the path and figure levels) or body (its posture in the torso of each "
+                        "sample; the default at the joints level), as robotlib imitate")
     p.add_argument("--from-rest", action="store_true",
                    help="scripted figures start and end with the arm hanging, as a person's")
     p.add_argument("--labels", type=Path, metavar="FILE.csv",

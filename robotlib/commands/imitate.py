@@ -66,10 +66,11 @@ def add_demonstration(p: argparse.ArgumentParser) -> None:
     p.add_argument("--phase", type=float, default=0.0, metavar="FRACTION",
                    help="where a recording's first camera frame falls after its first sample, "
                         "as a fraction of a frame, 0 <= FRACTION < 1 (default 0)")
-    p.add_argument("--motion-frame", choices=MOTION_FRAMES, default="body",
-                   help="a recording's arm: body (its posture in the torso of each sample, "
-                        "the default) or world (the hand where it went, in the performer's "
-                        "stance, retargeted onto the puppet's arm by the wrist)")
+    p.add_argument("--motion-frame", choices=MOTION_FRAMES,
+                   help="a recording's arm: world (the hand where it went, in the performer's "
+                        "stance, retargeted onto the puppet's arm by the wrist; the default at "
+                        "the path and figure levels) or body (its posture in the torso of each "
+                        "sample; the default at the joints level)")
     p.add_argument("--fps", type=frame_rate, metavar="RATE",
                    help="the robot's camera rate, frames per second (the Nao's runs at 15 or "
                         f"30; default: {scene_fps(False):g} for --figure, {scene_fps(True):g} "
@@ -111,7 +112,7 @@ def config_from_args(args: argparse.Namespace) -> ImitationConfig:
         inverse=args.inverse, seed=args.seed, colour_table=args.colour_table,
         inverse_models=args.inverse_models, noise_sigma=args.noise,
         level=args.level or "auto", from_rest=args.from_rest, fps=args.fps, phase=args.phase,
-        motion_frame=args.motion_frame)
+        motion_frame=args.motion_frame or "auto")
 
 
 def run(args: argparse.Namespace) -> int:

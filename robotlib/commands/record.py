@@ -34,6 +34,6 @@ def run(args: argparse.Namespace) -> int:
                              perception=args.perception, robot=args.robot, seed=args.seed,
                              colour_table=args.colour_table, noise_sigma=args.noise,
                              from_rest=args.from_rest, fps=args.fps, phase=args.phase,
-                             motion_frame=args.motion_frame)
+                             motion_frame=args.motion_frame or "auto")
     record(config, args.out, force=args.force)
     return 0

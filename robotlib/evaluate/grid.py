@@ -22,6 +22,13 @@ seed a repetition of the same demonstration:
 >>> Cell("motion", "/d/a1_s1_t4.trc", "figure", "perspective", "nao", "nets", "pybullet", 0,
 ...      phase=0.25).id
 'a1_s1_t4-ph0p25.figure.perspective.nao.nets.pybullet.s0'
+
+A recording's arm frame is named only where it is not the level's default (the world at the
+path and figure levels, `robotlib.pipeline.config.default_motion_frame`):
+
+>>> Cell("motion", "/d/a1_s1_t4.trc", "figure", "perspective", "nao", "nets", "pybullet", 0,
+...      motion_frame="body").id
+'a1_s1_t4-body.figure.perspective.nao.nets.pybullet.s0'
 """
 
 from __future__ import annotations
@@ -38,7 +45,7 @@ from typing import Any
 from robotlib.backends.registry import BACKENDS
 from robotlib.backends.scene import default_scene
 from robotlib.motion.figures import FIGURES
-from robotlib.pipeline.config import IMITATORS, LEVELS, ImitationConfig
+from robotlib.pipeline.config import IMITATORS, LEVELS, ImitationConfig, default_motion_frame
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure import SOURCES
 from robotlib.robots import load_robot
@@ -71,7 +78,8 @@ class Cell:
     from_rest: bool = False  # a scripted figure starts and ends with the arm hanging
     fps: float | None = None  # the camera's frame rate; None: the scene's for the demonstration
     phase: float = 0.0  # where a recording's first frame falls, a fraction of a frame
-    motion_frame: str = "body"  # a recording's arm: its posture (body) or its hand (world)
+    motion_frame: str = "auto"  # a recording's arm: its posture (body), its hand (world), or
+    # the level's default (auto: `robotlib.pipeline.config.default_motion_frame`)
 
     @property
     def camera_fps(self) -> float:
@@ -79,6 +87,13 @@ class Cell:
         (`robotlib.pipeline.config.ImitationConfig.fps`)."""
         return self.fps if self.fps is not None else default_scene(
             recording=self.source == "motion").camera_fps
+
+    @property
+    def frame(self) -> str:
+        """The arm frame the cell runs in: its own, or the level's default."""
+        if self.motion_frame != "auto":
+            return self.motion_frame
+        return default_motion_frame(self.level, recording=self.source == "motion")
 
     @property
     def demo_name(self) -> str:
@@ -94,8 +109,8 @@ class Cell:
             name += "-" + f"{self.fps:g}".replace(".", "p") + "fps"
         if self.phase:
             name += "-ph" + f"{self.phase:.4g}".replace(".", "p")
-        if self.motion_frame != "body":
-            name += "-" + self.motion_frame
+        if self.frame != default_motion_frame(self.level, recording=self.source == "motion"):
+            name += "-" + self.frame
         return ".".join([name, self.level, self.perception, self.robot, self.inverse,
                          self.backend, f"s{self.seed}"])
 
@@ -122,13 +137,16 @@ class Cell:
     @classmethod
     def from_json(cls, d: dict[str, Any]) -> Cell:
         known = {f.name for f in fields(cls)}
+        d = {"motion_frame": "body", **d}  # a cell from before the world frame: the body's
         return cls(**{k: v for k, v in d.items() if k in known})
 
     def same_run(self, other: Cell) -> bool:
-        """Whether the two give the same results (keeping the log or not does not count)."""
+        """Whether the two give the same results (keeping the log or not does not count; a
+        frame left to the level's default is that frame)."""
         a, b = self.to_json(), other.to_json()
-        a.pop("write_log")
-        b.pop("write_log")
+        for d, cell in ((a, self), (b, other)):
+            d.pop("write_log")
+            d["motion_frame"] = cell.frame
         return a == b
 
 
@@ -245,7 +263,7 @@ class Grid:
     from_rest: bool = False
     fps: tuple[float | None, ...] = (None,)  # camera rates; None: the scene's
     phases: tuple[float, ...] = (0.0,)  # sampling phases of the recordings, of a frame
-    motion_frame: str = "body"  # the recordings' arm frame (`robotlib.motion.FRAMES`)
+    motion_frame: str = "auto"  # the recordings' arm frame (`robotlib.motion.FRAMES`), or auto
 
     @classmethod
     def build(cls, *, motions: Sequence[str] | None = None, figures: str | None = None,
@@ -284,7 +302,7 @@ class Grid:
             tuple(seeds(seeds_text)),
             float(DEFAULTS["noise_sigma"] if noise_sigma is None else noise_sigma),
             markers, write_log, from_rest, tuple(rates(fps_text)), tuple(phases(phase_count)),
-            motion_frame or "body")
+            motion_frame or "auto")
         grid.check()
         return grid
 

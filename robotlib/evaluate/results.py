@@ -109,7 +109,7 @@ def row(cell: Cell, record: Mapping[str, Any], metrics: Mapping[str, Any] | None
     out.update(cell=cell.id, source=cell.source, demo=cell.demo, level=cell.level,
                perception=cell.perception, robot=cell.robot, inverse=cell.inverse,
                backend=cell.backend, seed=cell.seed, noise_sigma=cell.noise_sigma,
-               fps=cell.camera_fps, phase=cell.phase, motion_frame=cell.motion_frame)
+               fps=cell.camera_fps, phase=cell.phase, motion_frame=cell.frame)
     if label is not None:
         out.update(action=label.action,
                    expected_figure=label.figure.label if label.figure else None,

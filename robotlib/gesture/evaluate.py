@@ -127,7 +127,7 @@ def _correct(fig: Figure, kind: str, direction: str | None) -> bool:
 
 
 def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg: float = 0.0,
-                   seed: int = 0, phase: float = 0.0, frame: str = "body"
+                   seed: int = 0, phase: float = 0.0, frame: str = "world"
                    ) -> list[ClipResult]:
     """Read each UTD-MHAD clip (TRC) at ``fps`` and recognise its figure.
 
@@ -139,8 +139,8 @@ def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg:
     seed : seed of the noise (one generator for all clips, in order).
     phase : where the first frame falls after the recording's first sample, in frames
         (0 <= phase < 1).
-    frame : the recorded arm's frame (`robotlib.motion.load_motion`): ``body``, the main
-        job's default, or ``world``.
+    frame : the recorded arm's frame (`robotlib.motion.load_motion`): ``world``, the main
+        job's default at the figure level, or ``body``.
     """
     rng = np.random.default_rng(seed)
     out = []
@@ -176,7 +176,7 @@ class PhaseSweep:
 
 
 def phase_sweep(paths: Sequence[str | Path], phases: int = 8, *, fps: float = 15.0,
-                frame: str = "body") -> list[PhaseSweep]:
+                frame: str = "world") -> list[PhaseSweep]:
     """Each clip read at the sampling phases 0, 1/phases, ..., (phases - 1)/phases of a frame
     (`evaluate_clips` at each phase)."""
     if int(phases) != phases or phases < 1:
@@ -294,9 +294,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--phases", type=int, default=0,
                         help="also read every clip at this many sampling phases of a frame")
-    parser.add_argument("--motion-frame", choices=FRAMES, default="body",
+    parser.add_argument("--motion-frame", choices=FRAMES, default="world",
                         help="the recorded arm's frame, as `robotlib imitate --motion-frame` "
-                             "(default body)")
+                             "(default world, as at the figure level)")
     parser.add_argument("--plots", type=Path, help="write the confusion table and pictures here")
     args = parser.parse_args(argv)
     clips = sorted(args.data.glob("a*_s*_t*.trc"), key=lambda p: (int(p.stem.split("_")[0][1:]),

@@ -33,6 +33,19 @@ JOINTS, PATH, FIGURE = "joints", "path", "figure"
 LEVELS = (JOINTS, PATH, FIGURE)
 
 
+def default_motion_frame(level: str, *, recording: bool) -> str:
+    """The frame a recording is read in unless told (`--motion-frame`): the world at the path
+    and figure levels, the body at the joints level and for a scripted figure.
+
+    A drawing is made in the world, not in the torso, which turns and carries the shoulder
+    (`robotlib.motion.world_frame`). The joints level copies the arm's posture, which the body
+    frame keeps. Measured on the 55 UTD clips' true hand paths at 8 sampling phases
+    (`python -m robotlib.gesture.evaluate --phases 8 --motion-frame {body,world}`): 437 of 440
+    readings as the action's figure in the world frame, 414 in the body frame (README).
+    """
+    return "world" if recording and level in (PATH, FIGURE) else "body"
+
+
 @dataclass(frozen=True)
 class ImitationConfig:
     figure: str | None = "circle"  # a scripted figure (robotlib.motion.figures.FIGURES)
@@ -56,8 +69,9 @@ class ImitationConfig:
     phase: float = 0.0  # where a recording's first camera frame falls after its first sample,
     # as a fraction of a frame (0 <= phase < 1): chance for a real camera, and at 15 fps it can
     # decide what a three-frame swipe looks like
-    motion_frame: str = "body"  # the recorded arm's frame (robotlib.motion.FRAMES): body, its
-    # posture in the torso of each sample; world, the hand where it went, in the stance
+    motion_frame: str = "auto"  # the recorded arm's frame (robotlib.motion.FRAMES): body, its
+    # posture in the torso of each sample; world, the hand where it went, in the stance; auto:
+    # `default_motion_frame` of the level
 
     def __post_init__(self) -> None:
         if self.figure is not None and self.figure not in FIGURES:
@@ -83,6 +97,9 @@ class ImitationConfig:
         if self.level not in LEVELS:
             raise BadInput(f"unknown imitation level {self.level!r}; choose one of "
                            f"{', '.join(LEVELS)}")
+        if self.motion_frame == "auto":
+            object.__setattr__(self, "motion_frame", default_motion_frame(
+                self.level, recording=self.motion_path is not None))
         if self.motion_frame not in MOTION_FRAMES:
             raise BadInput(f"unknown motion frame {self.motion_frame!r}; choose one of "
                            f"{', '.join(MOTION_FRAMES)}")
@@ -153,6 +170,7 @@ class ImitationConfig:
             raise BadInput(f"{where}: the recorded configuration is unreadable ({exc})"
                            ) from None
         known = {f.name for f in fields(cls)}
+        d.setdefault("motion_frame", "body")  # a log from before the world frame: the body's
         for k in ("motion_path", "colour_table", "inverse_models"):
             if d.get(k) is not None:
                 d[k] = Path(d[k])
