@@ -237,3 +237,21 @@ def test_a_swipe_s_ends_that_swing_back_stay_in_the_cross():
     path = hand_path(motion, 0.30, 0.27)
     assert read_gesture(path, in_air=True).figure.kind == "cross"
     assert read_gesture(path).figure.kind == "other"  # as if drawn flat on a board
+
+
+@needs_utd
+def test_a_swipe_starts_and_ends_where_its_near_splits_put_it():
+    # a1_s1_t3 half a frame late, in the world frame: the swipe runs over frames 29-33 of five
+    # points, and its cheapest split alone jumped by two frames between the true hand path and
+    # a perceived one 1-2 cm off; its ends are now the weighted mean of the splits near it
+    motion = load_motion(UTD / "a1_s1_t3.trc", fps=15.0, phase_s=0.5 / 15.0, frame="world",
+                         segments_m=(0.30, 0.27))
+    path = hand_path(motion, 0.30, 0.27)
+    r = read_gesture(path, in_air=True)
+    assert (r.figure.kind, r.figure.direction) == ("line", "left")
+    first, last = r.part.span
+    assert r.part.first <= first < last <= r.part.last
+    assert first != int(first) and last - first > 2  # between frames, and the whole swipe
+    at = [np.interp(t, np.arange(len(path)), path[:, c]) for t in (first, last) for c in range(3)]
+    ends = r.plane.project(np.reshape(at, (2, 3)))
+    np.testing.assert_allclose(r.path_uv_m[[0, -1]], ends, atol=1e-9)

@@ -100,7 +100,10 @@ MIN_STEPS = 2  # a figure is at least three points
 # the temperature is the price of the split's own two parameters (first and last point), the
 # precision at which it is coded. Measured on the UTD clips' true and perceived hand paths, the
 # two readings' drawing parts then agree to a fraction of a frame (DESIGN.md §14; the issue 13
-# note gives the figures for 0.5, 1 and 2 parameters).
+# note gives the figures for 0.5, 1 and 2 parameters). A single stroke is split the same way: a
+# swipe lasts three to five frames at 15 fps, the rise runs into it and the fall out of it, and
+# its cheapest split jumped by two frames between a true and a perceived hand path that agree
+# to 1-2 cm (a1_s1_t3 at half a frame's phase: frames 29-31 and 31-33 of the swipe 29-33).
 SPAN_TEMPERATURE_PARAMS = 2.0
 SPAN_CUTOFF = 4.0  # candidates dearer than this many temperatures weigh under 2 %: not kept
 # The mean is over the cheapest split's neighbourhood: candidates whose ends lie within this
@@ -234,15 +237,25 @@ def _closed(ctx: Context, mask: NDArray[np.bool_], turns_range: tuple[float, flo
 
 
 def fit_line(ctx: Context) -> Hypothesis | None:
-    """The cheapest single stroke (straight, or bowed no more than an arm's swing)."""
+    """The cheapest single stroke (straight, or bowed no more than an arm's swing), with the
+    span of the candidate strokes near it (`boundary_span`)."""
     mask = _candidates(ctx, MIN_STEPS)
     total = np.where(mask, ctx.outside + ctx.tables.cost + 4 * ctx.price, np.inf)
     if not np.any(np.isfinite(total)):
         return None
-    a, b = (int(x) for x in np.unravel_index(np.argmin(total), total.shape))
+    best = [int(x) for x in np.unravel_index(np.argmin(total), total.shape)]
+    lo = [max(0, x - SPAN_WINDOW_POINTS) for x in best]
+    found = [_line(ctx, a, b, float(total[a, b]))
+             for a in range(lo[0], best[0] + SPAN_WINDOW_POINTS + 1)
+             for b in range(lo[1], best[1] + SPAN_WINDOW_POINTS + 1)
+             if a < ctx.measure.n and b < ctx.measure.n and np.isfinite(total[a, b])]
+    return boundary_span(ctx, found)
+
+
+def _line(ctx: Context, a: int, b: int, total: float) -> Hypothesis:
     start, end = ctx.tables.start[a, b], ctx.tables.end[a, b]
     fig = float(ctx.tables.cost[a, b] + 4 * ctx.price)
-    return Hypothesis("line", line_direction(end - start), None, a, b, float(total[a, b]), fig,
+    return Hypothesis("line", line_direction(end - start), None, a, b, total, fig,
                       _explained(ctx, a, b, float(ctx.tables.cost[a, b])),
                       LineFit(start, end), ((a, b),))
 

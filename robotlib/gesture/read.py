@@ -61,7 +61,7 @@ def read_gesture(path_m: ArrayLike, in_air: bool = False) -> GestureReading:
     lo = int(np.searchsorted(frames, part.first))
     hi = int(np.searchsorted(frames, part.last))
     drawing = points[lo:hi + 1].copy()
-    if part.span is not None:  # a closed figure starts and ends between frames
+    if part.span is not None:  # a closed figure or a stroke starts and ends between frames
         row = np.arange(len(points), dtype=float)
         for k, at in ((0, part.span[0]), (-1, part.span[1])):
             drawing[k] = [np.interp(at - frames[0], row, points[:, c]) for c in range(3)]

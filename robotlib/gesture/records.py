@@ -171,8 +171,9 @@ class DrawingPart:
     plane : the plane the search measured the path in.
     cost_m : the description length of the whole path under the chosen explanation, metres.
     approach_m, retreat_m : path length of the rise from rest and of the return, metres.
-    span : where a closed figure starts and ends, in fractional frames, within first..last
-        (``models.boundary_span``); None for an open figure, whose ends are first and last.
+    span : where a closed figure or a single stroke starts and ends, in fractional frames,
+        within first..last (``models.boundary_span``); None for the other open figures, whose
+        ends are first and last.
     """
 
     first: int

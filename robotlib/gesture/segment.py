@@ -236,6 +236,10 @@ def search_drawing(path_m: ArrayLike, in_air: bool = False) -> tuple[DrawingPart
     span = h.span
     if span is None:
         first, last = _trim_pauses(points, h.first, h.last)
+    elif h.kind == "line":  # a stroke's span may reach into a pause or a reach collinear
+        # with it (a scripted vertical line's rise and fall): those ends are trimmed as ever
+        first, last = _trim_pauses(points, int(np.floor(span[0])), int(np.ceil(span[1])))
+        span = (float(np.clip(span[0], first, last)), float(np.clip(span[1], first, last)))
     else:  # a closed figure: its frames enclose its span, which weighed the pauses already
         first, last = int(np.floor(span[0])), int(np.ceil(span[1]))
     strokes = [(max(s, first), min(e, last)) for s, e in h.strokes if e > first and s < last]
