@@ -1,7 +1,7 @@
 """The `robotlib` command: discovers the sub-commands in `robotlib.commands` and runs one.
 
 Exit codes: 0 done, 2 bad input (one line on stderr, no traceback; a path this user may not read
-or write too), 1 runtime failure (`vision.errors.exit_code`).
+or write too), 1 runtime failure (`robotlib.common.errors.exit_code`).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import sys
 from typing import NoReturn
 
 from robotlib import commands
-from vision.errors import EXIT_BAD_INPUT, ImitationError, exit_code
+from robotlib.common.errors import EXIT_BAD_INPUT, ImitationError, exit_code
 
 
 class _Parser(argparse.ArgumentParser):

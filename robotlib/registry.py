@@ -10,7 +10,7 @@ known ones, so a job's configuration can be checked when it is built, before any
 >>> r["blue"]
 Traceback (most recent call last):
 ...
-vision.errors.BadInput: unknown colour 'blue'; choose one of red, green
+robotlib.common.errors.BadInput: unknown colour 'blue'; choose one of red, green
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 from typing import Generic, TypeVar
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 T = TypeVar("T")
 

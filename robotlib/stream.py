@@ -36,9 +36,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from robotlib.common.errors import BadInput
 from robotlib.log import schema as S
 from robotlib.log import topics as T
-from vision.errors import BadInput
 
 MAGIC = b"IMST"
 VERSION = 1

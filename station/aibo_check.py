@@ -30,12 +30,12 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import write_image
 from station import draw
 from station.labeler import Seed, colourise, read_image, seed_mask
 from vision.colour_table import ColourClass
-from vision.errors import BadInput
 from vision.frame import YUV422Frame
-from vision.outputs import write_image
 from vision.table_training import train_colour_table
 
 TM_HEADER_BYTES = 20

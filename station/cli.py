@@ -19,8 +19,8 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
+from robotlib.common.errors import EXIT_BAD_INPUT, BadInput, ImitationError, exit_code
 from robotlib.log import topics
-from vision.errors import EXIT_BAD_INPUT, BadInput, ImitationError, exit_code
 
 DEFAULT_SERVE_PLUGINS = ("raw", "vision", "stick", "imitation", "drawing")
 

@@ -43,7 +43,7 @@ import time
 from collections.abc import Callable, Iterable
 from typing import Any
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 LOOPBACK_NAMES = frozenset({"127.0.0.1", "localhost", "::1"})
 MAX_BODY_BYTES = 64 * 1024

@@ -25,8 +25,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from vision.colour_table import ColourClass
-from vision.errors import BadInput
 from vision.frame import YUV422Frame, yuv444_to_frame
 from vision.labels import (  # noqa: F401 (re-exported: the labeler's public API)
     class_counts,

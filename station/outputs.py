@@ -1,9 +1,8 @@
-"""The station's output files, written with `vision.outputs` (DESIGN.md §10), the project's one
-place for safe writing: a file appears whole or not at all, nothing is written through or in
-place of a symlink, device, FIFO, socket or folder, and an existing file is replaced only when
-the caller says so (``overwrite``). This module only adds the PNG encoding of the station's
-images and names the option in its messages.
-"""
+"""The station's output files, written with `robotlib.common.output_files` (DESIGN.md §10), the
+project's one place for safe writing: a file appears whole or not at all, nothing is written through
+or in place of a symlink, device, FIFO, socket or folder, and an existing file is replaced only when
+the caller says so (``overwrite``). This module only adds the PNG encoding of the station's images
+and names the option in its messages."""
 
 from __future__ import annotations
 
@@ -14,8 +13,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
-from vision.outputs import atomic_write, check_destination
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import atomic_write, check_destination
 
 
 def check_output_file(path: str | os.PathLike[str], what: str = "output", *,

@@ -17,6 +17,7 @@ from collections import Counter, deque
 from dataclasses import dataclass, field
 from typing import Any
 
+from robotlib.common.errors import BadInput
 from robotlib.log import schema as S
 from robotlib.log import topics as T
 from robotlib.stream import (
@@ -28,7 +29,6 @@ from robotlib.stream import (
     PREFIX_BYTES,
     VERSION,
 )
-from vision.errors import BadInput
 
 MAX_REASONS_KEPT = 20
 

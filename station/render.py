@@ -23,13 +23,13 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import check_output_folder, staged_outputs
 from robotlib.log import topics
 from station.outputs import check_output_file, write_png_atomic
 from station.plugins import PluginHost, ResultPlugin, View, plugin_class, read_result
 from station.sources import LogSource, frame_steps
 from station.timeline import Timeline, seek
-from vision.errors import BadInput
-from vision.outputs import check_output_folder, staged_outputs
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ def write_png(path: Path, image: NDArray[np.uint8]) -> None:
 
 def output_names(plugin: str) -> tuple[str, ...]:
     """The files a render of ``plugin`` writes (a previous render's are refused without
-    ``force``: `vision.outputs.check_output_folder`)."""
+    ``force``: `robotlib.common.output_files.check_output_folder`)."""
     return (f"{plugin}.png", f"{plugin}_*.png", f"{plugin}.mp4")
 
 
@@ -64,7 +64,7 @@ def _utf8(path: Path) -> bool:
 def _rendering(out_dir: str | Path, plugin: str, force: bool, source: str | Path
                ) -> Iterator[tuple[Path, Path]]:
     """(staging folder, output folder): the views are written to the first and moved into
-    the second on success (`vision.outputs.staged_outputs`)."""
+    the second on success (`robotlib.common.output_files.staged_outputs`)."""
     out = Path(out_dir)
     with staged_outputs(out, output_names(plugin), force=force, inputs=[source]) as st:
         yield st.path, out

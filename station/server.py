@@ -42,6 +42,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import check_output_folder
 from robotlib.log import topics
 from station.http import (
     MAX_BODY_BYTES,
@@ -67,9 +69,7 @@ from station.protocol import Message
 from station.sources import LOOPBACK, LiveSource, LogSource, Player
 from station.timeline import Seeker, Timeline
 from vision.colour_table import DEFAULT_CLASSES, ColourClass
-from vision.errors import BadInput
 from vision.frame import YUV422Frame
-from vision.outputs import check_output_folder
 
 MAX_SEEDS = 500
 MAX_SPEED = 1000.0  # times the recorded rate

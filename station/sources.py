@@ -26,11 +26,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from robotlib.common.errors import BadInput
 from robotlib.log import LogReader, topics
 from robotlib.log.losses import Recovery
 from robotlib.log.reader import LogInfo
 from station.protocol import Message, Rejections, StreamDecoder
-from vision.errors import BadInput
 
 LOOPBACK = "127.0.0.1"
 RECV_BYTES = 256 * 1024

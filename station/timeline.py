@@ -34,11 +34,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from station.plugins import Plugin, PluginHost
 from station.protocol import Message
 from station.sources import LogSource
-from vision.errors import BadInput
 
 #: The largest time a seek accepts, in seconds: a log's times are signed 64-bit nanoseconds (MCAP).
 MAX_TIME_S = (2**63 - 1) / 1e9

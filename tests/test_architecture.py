@@ -9,6 +9,17 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("robotlib", "vision", "station", "sim_models")
+#: The base layer (errors, output and input files) that every package may import, vision too.
+BASE = "robotlib.common"
+
+
+def in_base(module: str) -> bool:
+    return module == BASE or module.startswith(BASE + ".")
+
+
+def top(module: str) -> str:
+    """The node a module is at the package level: its package, or the base layer."""
+    return BASE if in_base(module) else module.split(".")[0]
 
 
 def sources(package: str) -> list[Path]:
@@ -66,12 +77,12 @@ def dependency_graph(level: str) -> dict[str, set[str]]:
     for pkg in PACKAGES:
         for p in sources(pkg):
             src = module_name(p)
-            a = src.split(".")[0] if level == "package" else unit(src)
+            a = top(src) if level == "package" else unit(src)
             assert a is not None
             for m in imported_modules(p):
                 if m not in known:
                     continue  # a name imported from a module, or outside the project
-                b = m.split(".")[0] if level == "package" else unit(m)
+                b = top(m) if level == "package" else unit(m)
                 if b is not None and b != a:
                     graph.setdefault(a, set()).add(b)
             graph.setdefault(a, set())
@@ -154,10 +165,24 @@ def test_only_the_backends_use_the_pybullet_world():
     assert offenders == []
 
 
-def test_vision_depends_on_nothing_of_ours():
-    offenders = [str(p.relative_to(ROOT)) for p in sources("vision")
-                 if {"robotlib", "station", "sim_models"} & imports_of(p)]
+def project_imports(path: Path) -> set[str]:
+    """The modules of ours (or their packages) a file imports."""
+    return {m for m in imported_modules(path) if m.split(".")[0] in PACKAGES}
+
+
+def test_vision_depends_on_nothing_of_ours_but_the_base_layer():
+    offenders = [f"{p.relative_to(ROOT)}: {m}" for p in sources("vision")
+                 for m in sorted(project_imports(p))
+                 if m.split(".")[0] != "vision" and not in_base(m)]
     assert offenders == []
+
+
+def test_the_base_layer_imports_nothing_of_ours():
+    offenders = [f"{p.relative_to(ROOT)}: {m}" for p in (ROOT / "robotlib/common").rglob("*.py")
+                 for m in sorted(project_imports(p)) if not in_base(m)]
+    assert offenders == []
+    # robotlib/__init__.py runs on every import of the base layer: it must stay empty of imports
+    assert project_imports(ROOT / "robotlib/__init__.py") == set()
 
 
 def test_nothing_imports_station():
@@ -173,9 +198,9 @@ def test_no_pickle_anywhere():
 
 
 def test_one_error_hierarchy():
-    # every public exception class of ours derives from vision.errors.ImitationError (a
+    # every public exception class of ours derives from robotlib.common.errors.ImitationError (a
     # private one may carry control flow inside a module, never out of it)
-    from vision.errors import ImitationError
+    from robotlib.common.errors import ImitationError
 
     offenders = []
     for pkg in PACKAGES:
@@ -184,7 +209,7 @@ def test_one_error_hierarchy():
                 if isinstance(node, ast.ClassDef) and not node.name.startswith("_") and any(
                         isinstance(b, ast.Name) and b.id.endswith(("Error", "Exception"))
                         and b.id != ImitationError.__name__ for b in node.bases):
-                    if p.relative_to(ROOT).as_posix() != "vision/errors.py":
+                    if p.relative_to(ROOT).as_posix() != "robotlib/common/errors.py":
                         offenders.append(f"{p.relative_to(ROOT)}:{node.lineno} {node.name}")
     assert offenders == []
 

@@ -16,11 +16,11 @@ import bad_files as B
 import pytest
 
 from robotlib.cli import main
+from robotlib.common.errors import BadInput
 from robotlib.inverse import nets_file
 from robotlib.log import LogReader
 from robotlib.motion import read_points
 from vision import table_file
-from vision.errors import BadInput
 
 MAX_PEAK_BYTES = 64 * 1024 * 1024
 MAX_SECONDS = 10.0

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse.closed_form import ClosedFormInverse
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 from vision.stick_figure import stick_error_deg
 
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from robotlib.backends import KinematicBackend
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.execute import execute
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 
 def make(speed_deg_s=60.0):

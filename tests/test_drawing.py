@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.drawing import board_uv, classify_path, closure, shape_error
-from vision.errors import BadInput
 
 T = np.linspace(0, 2 * np.pi, 80)
 CIRCLE = np.c_[0.1 * np.cos(T), 0.1 * np.sin(T)]

@@ -18,13 +18,13 @@ from robotlib.backends.world import (
     CollisionTrace,
     open_world,
 )
+from robotlib.common.errors import BadInput
 from robotlib.pipeline import job
 from robotlib.pipeline.board import fit_board, pen_contact_points, place_board
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.drawing import FORWARD_MODEL
 from robotlib.pipeline.execute import execute
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 ARM = load_robot("nao").arm("right")
 PEN = load_robot("nao").description.pen

@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 from evaluate_support import FAST, comparable, finished_cells, write_motion
 
+from robotlib.common.errors import BadInput
 from robotlib.evaluate import summary as summ
 from robotlib.evaluate.cells import run_cell
 from robotlib.evaluate.grid import Cell, Grid
@@ -20,7 +21,6 @@ from robotlib.evaluate.labels import Figure, Labels, Recognised, known_label
 from robotlib.evaluate.results import COLUMNS, VOLATILE, read_csv, row
 from robotlib.evaluate.runner import evaluate
 from robotlib.pipeline.config import LEVELS
-from vision.errors import BadInput
 
 
 def fast_grid(**kw) -> Grid:

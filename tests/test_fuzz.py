@@ -21,11 +21,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse import nets_file
 from robotlib.log import LogReader
 from robotlib.motion import read_bvh, read_c3d, read_trc
 from vision import table_file
-from vision.errors import BadInput
 
 FAST_EXAMPLES = 30
 SLOW_EXAMPLES = 500

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from robotlib.cli import main
+from robotlib.common.errors import BadInput
 from robotlib.fuzzy.experiment import FuzzyConfig, run_fuzzy
 from robotlib.fuzzy.membership import map_range
-from vision.errors import BadInput
 
 
 def test_short_run_scores_against_the_actors_true_joints():

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.fuzzy.learning import MembershipNetworks, block_split
 from robotlib.fuzzy.membership import defuzzify_joints, fuzzify_joints
 from robotlib.fuzzy.perception import fill_missing, marker_features, select_inputs
-from vision.errors import BadInput
 
 
 def test_block_split_holds_out_whole_blocks():

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.fuzzy.membership import (
     defuzzify,
     defuzzify_joints,
@@ -16,7 +17,6 @@ from robotlib.fuzzy.membership import (
     map_range,
     peaks,
 )
-from vision.errors import BadInput
 
 ERS210 = np.radians([[-117.0, 117.0], [-11.0, 89.0], [-27.0, 147.0]])
 ERS7 = np.radians([[-115.0, 130.0], [-10.0, 88.0], [-25.0, 122.0]])

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from robotlib.backends.stage import Stage
+from robotlib.common.errors import BadInput
 from robotlib.fuzzy.experiment import motion_speed_rad_s, smooth_random_motion
 from robotlib.fuzzy.scenes import make_scene
-from vision.errors import BadInput
 
 
 @pytest.mark.parametrize("actor,imitator", [("ers210", "ers7"), ("nao", "ers210")])

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.evaluate import (
     UTD_ACTIONS,
     clip_action,
@@ -24,7 +25,6 @@ from robotlib.gesture.evaluate import (
     summarise,
 )
 from robotlib.motion.figures import FIGURES, FigureSpec, figure_truth
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.plane import fit_plane, frontal_plane, plane_with_normal
-from vision.errors import BadInput
 
 
 def _rotation(axis, angle):

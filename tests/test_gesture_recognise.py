@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.clean import clean_strokes, densify, ellipse_points
 from robotlib.gesture.recognise import recognise_path, recognise_strokes
 from robotlib.gesture.records import EllipseFit
 from robotlib.motion.figures import FIGURES, FigureSpec, figure_path, figure_truth, figure_waypoints
-from vision.errors import BadInput
 
 
 @pytest.mark.parametrize("kind", FIGURES)

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.retarget import Region, place_in_region
-from vision.errors import BadInput
 
 
 @settings(max_examples=50, deadline=None)

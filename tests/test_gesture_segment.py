@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture import models
 from robotlib.gesture.pieces import PathMeasure, piece_tables
 from robotlib.gesture.plane import frontal_plane
@@ -15,7 +16,6 @@ from robotlib.gesture.read import hand_path, pen_down_strokes, read_gesture
 from robotlib.gesture.segment import find_drawing, swing_radius
 from robotlib.motion import FigureSpec, load_motion, make_figure, with_registration
 from robotlib.motion.figures import FIGURES, figure_frames, figure_truth
-from vision.errors import BadInput
 
 ROOT = Path(__file__).resolve().parents[1]
 # ../shared/data beside the checkout (a worktree sits one level deeper)

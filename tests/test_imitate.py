@@ -93,8 +93,8 @@ def test_the_camera_rate_is_chosen_with_fps(tmp_path):
 
 def test_the_config_takes_the_scene_rate_unless_given():
     from robotlib.backends.scene import default_scene
+    from robotlib.common.errors import BadInput
     from robotlib.pipeline.config import ImitationConfig
-    from vision.errors import BadInput
 
     assert ImitationConfig(figure="circle").camera_fps == default_scene().camera_fps == 15.0
     rec = ImitationConfig(figure=None, motion_path=Path("clip.trc"))
@@ -109,8 +109,8 @@ def test_the_config_takes_the_scene_rate_unless_given():
 
 
 def test_the_config_takes_a_recordings_sampling_phase():
+    from robotlib.common.errors import BadInput
     from robotlib.pipeline.config import ImitationConfig
-    from vision.errors import BadInput
 
     rec = ImitationConfig(figure=None, motion_path=Path("clip.trc"), phase=0.25)
     assert ImitationConfig.from_json(rec.to_json(), "log").phase == 0.25  # a replay keeps it

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse import nets_file
 from robotlib.inverse.closed_form import ClosedFormInverse
 from robotlib.inverse.evaluation import (
@@ -35,7 +36,6 @@ from robotlib.inverse.training_data import make_training_data
 from robotlib.inverse.workspace import default_workspace
 from robotlib.motion.figures import FigureSpec, make_figure
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 from vision.stick_figure import direction_to_rq, stick_error_deg
 
 SMALL = dict(hidden=(8, 8, 8), n_elbow_samples=300, max_iter=15, patience=5)

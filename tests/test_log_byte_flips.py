@@ -33,8 +33,8 @@ from pathlib import Path
 
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.log import LogReader, synthetic, topics
-from vision.errors import BadInput
 
 SAMPLE = Path(__file__).resolve().parents[1] / "logs" / "circle.mcap"
 FEW = (0xFF, 0x01, 0x80)  # all bits, the lowest, the highest

@@ -13,6 +13,7 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 from mcap.writer import Writer as McapWriter
 
+from robotlib.common.errors import BadInput
 from robotlib.log import (
     CameraFrame,
     CameraModel,
@@ -23,7 +24,6 @@ from robotlib.log import (
 )
 from robotlib.log import schema as S
 from robotlib.log.writer import LIBRARY
-from vision.errors import BadInput
 
 W, H = 32, 24  # small frames keep the tests fast
 

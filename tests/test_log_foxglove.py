@@ -18,10 +18,10 @@ import numpy as np
 import pytest
 from conftest import SHARED_DATA
 
+from robotlib.common.errors import BadInput
 from robotlib.log import LogReader, topics
 from robotlib.log import foxglove as fx
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 ROOT = Path(__file__).resolve().parents[1]
 CIRCLE = ROOT / "logs" / "circle.mcap"

@@ -6,9 +6,9 @@ from pathlib import Path
 import pytest
 
 from robotlib.cli import main
+from robotlib.common.errors import BadInput
 from robotlib.log.movement import find_movement
 from robotlib.log.synthetic import write_log
-from vision.errors import BadInput
 
 LOGS = Path(__file__).resolve().parents[1] / "logs"
 UTD = Path(__file__).resolve().parents[2] / "shared" / "data" / "mocap" / "utd_mhad"

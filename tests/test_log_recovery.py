@@ -22,9 +22,9 @@ import zstandard
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.log import LogReader, synthetic, topics
 from robotlib.log.writer import MAGIC
-from vision.errors import BadInput
 
 W, H = 32, 24
 

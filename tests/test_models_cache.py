@@ -5,6 +5,7 @@ import shutil
 
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.models import (
     DEFAULT_COLOUR_TABLE,
     load_colour_table,
@@ -12,7 +13,6 @@ from robotlib.models import (
     load_inverse_models,
 )
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 
 def test_a_file_is_read_once_until_it_changes(tmp_path):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import load_motion, parse_bvh
-from vision.errors import BadInput
 
 CHAIN = """HIERARCHY
 ROOT Hips

@@ -15,8 +15,8 @@ from c3d_files import write_layout, write_with_library
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import load_motion, read_c3d, read_trc
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg
 
 UTD = Path(__file__).resolve().parents[2] / "shared" / "data" / "mocap" / "utd_mhad"

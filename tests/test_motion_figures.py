@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import FIGURES, ArmGeometry, Board, FigureSpec, make_figure, two_segment_ik
 from robotlib.motion.figures import (
     FIGURE_TRUTH,
@@ -18,7 +19,6 @@ from robotlib.motion.figures import (
     figure_truth,
     figure_waypoints,
 )
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import FigureSpec, load_motion, make_figure, slerp, with_registration
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg
 
 UTD = Path(__file__).resolve().parents[2] / "shared" / "data" / "mocap" / "utd_mhad"

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import (
     ArmMotion,
     body_axes,
@@ -12,7 +13,6 @@ from robotlib.motion import (
     resample_directions,
     resolve_roles,
 )
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg
 
 KINECT = ("Head", "ShoulderCenter", "HipCenter", "LeftShoulder", "RightShoulder", "RightElbow",

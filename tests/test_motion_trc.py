@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import (
     PointTrajectories,
     arm_motion_from_points,
@@ -14,7 +15,6 @@ from robotlib.motion import (
     parse_trc,
     read_trc,
 )
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"

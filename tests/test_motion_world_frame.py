@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture import read_gesture
 from robotlib.motion import PointTrajectories, arm_motion_from_points, load_motion
 from robotlib.motion.world_frame import reach_elbow, stance_axes, turn_from
 from robotlib.pipeline.config import ImitationConfig
-from vision.errors import BadInput
 
 L1, L2 = 0.30, 0.27
 NAMES = ("RightShoulder", "RightElbow", "RightWrist", "LeftShoulder", "HipCenter")

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.msi.arm import ArmGeometry, Pose2D, clip_to_limits, hand_position, inverse, jacobian
 from robotlib.msi.controller import (
     ControllerParams,
@@ -25,7 +26,6 @@ from robotlib.msi.watcher import (
     exhaustive_search,
 )
 from robotlib.msi.world import WorldLayout, make_scene, watcher_view
-from vision.errors import BadInput
 
 GEOM = ArmGeometry()
 CTRL = ControllerParams()

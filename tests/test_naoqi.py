@@ -24,6 +24,7 @@ from robotlib.backends.naoqi_client import (
     check_url,
     tighter_limits,
 )
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.live import (
     REGISTRATION_FRAMES,
     REST_HOLD_S,
@@ -33,7 +34,6 @@ from robotlib.pipeline.live import (
 )
 from robotlib.pipeline.records import Observation, PerceivedFrame
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAIN_CLIENT = Path(__file__).with_name("naoqi_plain_client.py")

@@ -99,8 +99,8 @@ def test_a_folder_with_a_previous_run_is_refused_without_force(
 
 
 def test_staged_outputs_moves_files_in_only_on_success(tmp_path: Path) -> None:
-    from vision.errors import BadInput
-    from vision.outputs import staged_outputs
+    from robotlib.common.errors import BadInput
+    from robotlib.common.output_files import staged_outputs
 
     out = tmp_path / "u"
     out.mkdir()
@@ -473,8 +473,8 @@ def test_permission_denied_is_bad_input_in_every_command(main: Any, tmp_path: Pa
                                                          monkeypatch: pytest.MonkeyPatch,
                                                          capsys: pytest.CaptureFixture[str]
                                                          ) -> None:
-    """One rule (vision.errors.exit_code) for every front end: a path this user may not read
-    or write is bad input (2); another OSError is a failure (1)."""
+    """One rule (robotlib.common.errors.exit_code) for every front end: a path this user may
+    not read or write is bad input (2); another OSError is a failure (1)."""
     import station.render
     from robotlib.pipeline import job
 

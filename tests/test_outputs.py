@@ -1,5 +1,5 @@
-"""Outputs never destroy anything (issue 16, "data lost"): vision.outputs, the log writer's
-partial recordings, and `robotlib log crop` over devices, FIFOs and symlinks."""
+"""Outputs never destroy anything (issue 16, "data lost"): robotlib.common.output_files, the
+log writer's partial recordings, and `robotlib log crop` over devices, FIFOs and symlinks."""
 
 from __future__ import annotations
 
@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 from robotlib.cli import main
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import atomic_write, check_destination, staged_dir, staged_file
 from robotlib.log import LogReader, LogWriter, synthetic, topics
-from vision.errors import BadInput
-from vision.outputs import atomic_write, check_destination, staged_dir, staged_file
 
 ROOT = Path(__file__).resolve().parents[1]
 

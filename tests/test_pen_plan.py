@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from robotlib.backends.scene import default_scene
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.board import pen_contact_points
 from robotlib.pipeline.drawing import ink_strokes, shape_error
 from robotlib.pipeline.execute import run_targets
@@ -20,7 +21,6 @@ from robotlib.pipeline.pen_reach import (
     pen_ik,
 )
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 BOARD = default_scene().robot_board
 

@@ -7,9 +7,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.records import GroundTruth, Observation, PerceivedFrame
 from robotlib.pipeline.stick_figure import MAX_GAP_FRAMES, SOURCES, bridge_gaps
-from vision.errors import BadInput
 from vision.stick_figure import stick_error_deg
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.smooth import moving_average
 from robotlib.pipeline.targets import postprocess, target_indices
-from vision.errors import BadInput
 
 
 def _reference_average(j: np.ndarray, window: int) -> np.ndarray:

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 import yourdfpy
 
+from robotlib.common.errors import BadInput
 from robotlib.robots import ROBOTS, load_robot
 from robotlib.robots.thesis_dh import naoqi_to_torso
 from sim_models.generate import expected_files, urdf_path
-from vision.errors import BadInput
 
 OFFICIAL = {"nao": "naoV32.urdf", "nao-v5": "naoV50.urdf"}
 ARM_LINKS = {"right": ("RBicep", "RForeArm", "r_wrist", "r_gripper"),

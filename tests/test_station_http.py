@@ -18,6 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from station_served import Served
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from robotlib.log.synthetic import messages, write_log
 from robotlib.stream import Publisher
@@ -25,7 +26,6 @@ from station.http import HostPolicy, loads
 from station.plugins import PluginHost
 from station.server import Station, StationApp
 from station.sources import LiveSource, LogSource, Player
-from vision.errors import BadInput
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from station.aibo_check import load_tm, run, tm_classify
 from station.cli import main
 from station.demo import write_demo_log
@@ -23,7 +24,6 @@ from station.labeler import (
     seed_mask,
 )
 from vision.colour_table import DEFAULT_CLASSES
-from vision.errors import BadInput
 from vision.frame import rgb_to_frame
 from vision.labels import load_mask
 from vision.table_training import train_colour_table

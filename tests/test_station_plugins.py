@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from station.demo import write_demo_log
 from station.labeler import Seed, seed_mask
 from station.plugins import BUILTIN_ENTRY_POINTS, PluginHost, discover, plugin_class
@@ -21,7 +22,6 @@ from station.render import render_log
 from station.sources import LogSource
 from vision import table_file
 from vision.colour_table import DEFAULT_CLASSES
-from vision.errors import BadInput
 from vision.frame import YUV422Frame
 from vision.table_training import train_colour_table
 

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from robotlib.log.synthetic import write_log
 from station.protocol import Message
 from station.sources import LogSource, Player, frame_steps, paced
-from vision.errors import BadInput
 
 
 class FakeClock:

@@ -12,11 +12,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from robotlib.common.errors import BadInput
 from robotlib.log.synthetic import messages
 from robotlib.stream import MAGIC, PREFIX, VERSION, Publisher, encode
 from station.protocol import StreamDecoder
 from station.sources import LiveSource
-from vision.errors import BadInput
 
 SAMPLE = list(messages(3, seed=2))  # 30 messages: every topic, frames included
 

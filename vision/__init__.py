@@ -8,10 +8,10 @@ Between whole frames `vision.tracking` finds the markers in windows around the l
 the compiled lookups and labelling of `vision.lookup`, and the same answer.
 """
 
+from robotlib.common.errors import BadInput, ImitationError, RuntimeFailure
 from vision.blobs import Blob, find_blobs
 from vision.camera import Camera
 from vision.colour_table import DEFAULT_CLASSES, ColourClass, ColourTable
-from vision.errors import BadInput, ImitationError, RuntimeFailure
 from vision.estimate import StickFigureEstimator
 from vision.frame import RESOLUTIONS, YUV422Frame, add_sensor_noise, rgb_to_frame
 from vision.markers import Marker, Markers, find_markers, marker_colour_index

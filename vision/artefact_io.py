@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
-from vision.files import read_regular, stat_path
+from robotlib.common.errors import BadInput
+from robotlib.common.input_files import read_regular, stat_path
 
 MAX_JSON_BYTES = 4 * 1024 * 1024
 MAX_JSON_DEPTH = 64

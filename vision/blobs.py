@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 def _as_points(p: ArrayLike, n: int, what: str) -> NDArray[np.float64]:

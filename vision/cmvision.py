@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from vision.colour_table import ColourClass, ColourTable
-from vision.errors import BadInput
 
 
 def load_cmvision_tm(path: str | Path, classes: Sequence[ColourClass]) -> ColourTable:

@@ -32,7 +32,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 from vision.markers import JOINTS, Markers
 from vision.stick_figure import StickFigure
 

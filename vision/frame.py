@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 #: (width_px, height_px) of the cameras the project knows.
 RESOLUTIONS: dict[str, tuple[int, int]] = {

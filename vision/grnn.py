@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 KERNEL_FLOOR = 1e-30  # kernel values below this count as 0 (see _kernel)
 _KERNEL_ARG_MAX = 70.0  # exp(-70) = 4e-31 < KERNEL_FLOOR

@@ -23,10 +23,10 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import write_image
 from vision.colour_table import DEFAULT_CLASSES, ColourClass, check_classes
-from vision.errors import BadInput
 from vision.frame import YUV422Frame, rgb_to_frame, yuv444_to_frame
-from vision.outputs import write_image
 
 
 def load_mask(path: str | Path) -> NDArray[np.uint8]:

@@ -28,8 +28,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import cast
 
+from robotlib.common.errors import BadInput
 from vision.blobs import Blob
-from vision.errors import BadInput
 
 JOINTS: tuple[str, str, str] = ("shoulder", "elbow", "wrist")
 #: Marker colours by joint (class names of the colour table), thesis §4.6.1.

@@ -21,9 +21,9 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from vision.camera import Camera
 from vision.depth_branch import BranchModel, branch_step
-from vision.errors import BadInput
 from vision.estimate import (
     FLAG_RAY_MISSED,
     Registration,

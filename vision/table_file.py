@@ -14,11 +14,11 @@ from typing import Any, cast
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import atomic_write
 from vision.artefact_io import finite_float, finite_int, load_npz, parse_json
 from vision.colour_table import ColourClass, ColourTable
-from vision.errors import BadInput
 from vision.grnn import SigmaCurve
-from vision.outputs import atomic_write
 
 FORMAT = "colour-table"
 FORMAT_VERSION = 1
@@ -47,9 +47,9 @@ def metadata(table: ColourTable) -> dict[str, Any]:
 def save(table: ColourTable, path: str | Path) -> None:
     """Write the table as .npz (``lut`` + JSON ``meta``); loadable without pickle.
 
-    The file is written beside ``path`` and moved into place when complete (vision.outputs):
-    an earlier table is replaced only by a whole one, and a symlink, device or FIFO at
-    ``path`` is refused.
+    The file is written beside ``path`` and moved into place when complete
+    (robotlib.common.output_files): an earlier table is replaced only by a whole one, and a
+    symlink, device or FIFO at ``path`` is refused.
     """
     meta = np.frombuffer(json.dumps(metadata(table)).encode("utf-8"), dtype=np.uint8)
     with atomic_write(path, overwrite=True) as fh:

@@ -10,8 +10,8 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from vision.colour_table import DEFAULT_CLASSES, ColourClass, ColourTable, check_classes
-from vision.errors import BadInput
 from vision.frame import YUV422Frame
 from vision.grnn import DEFAULT_SIGMAS, bake_lut, heldout_split, sigma_curve
 

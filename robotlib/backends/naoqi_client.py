@@ -33,10 +33,10 @@ from robotlib.backends import naoqi_api as api
 from robotlib.backends.base import CommandReport, RobotBackend
 from robotlib.backends.camera_sensor import camera_model
 from robotlib.backends.world import BoardPose, PenTrace
+from robotlib.common.errors import BadInput, RuntimeFailure
 from robotlib.robots import Arm
 from robotlib.robots.description import CameraSpec
 from vision.camera import Camera
-from vision.errors import BadInput, RuntimeFailure
 from vision.frame import YUV422Frame
 
 CONNECT_TIMEOUT_S = 4.0  # a URL that does not answer is a bad input within 5 s (DESIGN.md §17)

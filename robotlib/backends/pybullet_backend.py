@@ -50,9 +50,9 @@ from robotlib.backends.world import (
     PenTrace,
     RenderedView,
 )
+from robotlib.common.errors import RuntimeFailure
 from robotlib.robots import Robot, load_robot
 from robotlib.robots.description import PEN_TIP_JOINT, PEN_TIP_LINK, PenSpec
-from vision.errors import RuntimeFailure
 
 
 @contextlib.contextmanager

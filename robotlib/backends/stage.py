@@ -14,8 +14,8 @@ from numpy.typing import NDArray
 from robotlib.backends.base import RobotBackend
 from robotlib.backends.pybullet_backend import World
 from robotlib.backends.world import RenderedView
+from robotlib.common.errors import BadInput
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 
 class StageScene(Protocol):

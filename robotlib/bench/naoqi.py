@@ -25,6 +25,7 @@ import numpy as np
 
 from robotlib.backends import naoqi_api as api
 from robotlib.backends.naoqi_client import NaoqiCamera, NaoqiRobot
+from robotlib.common.errors import RuntimeFailure
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.job import perceive
 from robotlib.pipeline.live import (
@@ -36,7 +37,6 @@ from robotlib.pipeline.live import (
 )
 from robotlib.robots import load_robot
 from vision.colour_table import ColourTable
-from vision.errors import RuntimeFailure
 
 ROOT = Path(__file__).resolve().parents[2]
 SIM_START_S = 120.0  # the simulated robot's start on a busy machine

@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         from robotlib.bench.naoqi import run_naoqi_bench
 
         if not 1.0 <= args.seconds <= 120.0:
-            from vision.errors import BadInput
+            from robotlib.common.errors import BadInput
 
             raise BadInput(f"--seconds must be in [1, 120], got {args.seconds:g}")
         nq = run_naoqi_bench(table, seconds=args.seconds)

@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from robotlib.commands.imitate import add_force, seed
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 def _positive(text: str) -> int:
@@ -58,11 +58,11 @@ OUTPUTS = ("metrics.json", "series.json", "fuzzy.png", "learning_curves.png")
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from robotlib.common.output_files import check_output_folder, staged_outputs
     from robotlib.fuzzy.experiment import FuzzyConfig, run_fuzzy
     from robotlib.fuzzy.plots import plot_learning_curves, plot_tracking
     from robotlib.fuzzy.series import FILE_NAME as SERIES_FILE
     from robotlib.fuzzy.series import to_series
-    from vision.outputs import check_output_folder, staged_outputs
 
     assert SERIES_FILE in OUTPUTS
     check_output_folder(args.out, OUTPUTS, force=args.force)

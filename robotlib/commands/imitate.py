@@ -8,12 +8,12 @@ import math
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.common.errors import BadInput
 from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import LEVELS, MAX_FPS, MIN_FPS, ImitationConfig
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure import SOURCES
-from vision.errors import BadInput
 
 
 def seed(text: str) -> int:

@@ -7,11 +7,11 @@ import argparse
 import json
 from pathlib import Path
 
+from robotlib.common.errors import BadInput
 from robotlib.log.crop import crop_log, parse_frames, same_file
 from robotlib.log.reader import LogInfo, LogReader
 from robotlib.log.recover import display_name, recover_log
 from robotlib.log.writer import partial_path
-from vision.errors import BadInput
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

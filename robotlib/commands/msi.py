@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from robotlib.commands.imitate import add_force
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 HELP = """\
 Run MSI trials: the actor (green) reaches for one of the blue targets with the control loop of
@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     sweep_levels = _parse_sweep(args.sweep) if args.sweep is not None else None
     cfg = MsiConfig(search=args.search, n_targets=args.targets, noise_m=args.noise,
                     controller=replace(ControllerParams(), delay_steps=args.delay))
-    from vision.outputs import check_output_folder, staged_outputs
+    from robotlib.common.output_files import check_output_folder, staged_outputs
 
     assert SERIES_FILE in OUTPUTS
     out: Path = check_output_folder(args.out, OUTPUTS, force=args.force)

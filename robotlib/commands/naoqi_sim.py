@@ -12,8 +12,8 @@ from pathlib import Path
 from types import FrameType
 
 from robotlib.commands.imitate import frame_rate, seed
+from robotlib.common.errors import BadInput
 from robotlib.motion.figures import FIGURES
-from vision.errors import BadInput
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

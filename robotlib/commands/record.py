@@ -8,7 +8,7 @@ import argparse
 from pathlib import Path
 
 from robotlib.commands.imitate import add_demonstration, duration, seed
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

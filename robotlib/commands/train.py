@@ -60,8 +60,8 @@ def run_colour_table(args: argparse.Namespace) -> int:
 
     if getattr(args, "images", None) or getattr(args, "masks", None):
         return _train_from_labels(args)
+    from robotlib.common.output_files import check_output_folder
     from robotlib.training.colour_table import REPORT_FILES
-    from vision.outputs import check_output_folder
 
     if args.report is not None:
         check_output_folder(args.report, REPORT_FILES, force=getattr(args, "force", False),
@@ -72,12 +72,12 @@ def run_colour_table(args: argparse.Namespace) -> int:
 
 
 def run_inverse(args: argparse.Namespace) -> int:
+    from robotlib.common.output_files import check_output_folder
     from robotlib.inverse import nets_file
     from robotlib.inverse.nets import REPORT_FILES, train_inverse_models
     from robotlib.inverse.workspace import WIDE_HYPERPARAMETERS, wide_workspace
     from robotlib.models import inverse_model_path
     from robotlib.robots import load_robot
-    from vision.outputs import check_output_folder
 
     if args.report is not None:
         check_output_folder(args.report, REPORT_FILES, force=getattr(args, "force", False),
@@ -96,9 +96,9 @@ def run_inverse(args: argparse.Namespace) -> int:
 
 
 def run_all(args: argparse.Namespace) -> int:
+    from robotlib.common.output_files import check_output_folder
     from robotlib.inverse.nets import REPORT_FILES as INVERSE_PLOTS
     from robotlib.training.colour_table import REPORT_FILES as TABLE_PLOTS
-    from vision.outputs import check_output_folder
 
     report = Path("out") / "models"  # the plots beside the run, not in the package
     runs = [("colour-table", None, None)] + [
@@ -119,8 +119,8 @@ def run_all(args: argparse.Namespace) -> int:
 
 
 def _train_from_labels(args: argparse.Namespace) -> int:
+    from robotlib.common.errors import BadInput
     from vision import table_file
-    from vision.errors import BadInput
     from vision.labels import class_counts, load_training_set
     from vision.table_training import train_colour_table
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 def _angles(text: str) -> np.ndarray:
@@ -36,13 +36,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from robotlib.common.output_files import check_destination, staged_file
     from robotlib.pipeline.frame import camera_view
     from robotlib.pipeline.plots import plot_camera_view
-    from vision.outputs import check_destination, staged_file
 
     if args.out.suffix.lower() != ".png":
         raise BadInput(f"--out must be a .png file, got {args.out}")
-    # checked before the render, written beside it and moved into place (vision.outputs)
+    # checked before the render, written beside it and moved into place
+    # (robotlib.common.output_files)
     out = check_destination(args.out, "file", overwrite=args.force)
     view = camera_view(args.robot, args.demonstrator_joints)
     with staged_file(out, overwrite=args.force) as tmp:

@@ -2,7 +2,7 @@
 the calling process: a Dask worker, or the caller itself in tests.
 
 `run_cell` never raises for a cell that fails: bad input (an unreadable motion file, a
-demonstration with too few perceived frames, a permission: `vision.errors.exit_code`) is
+demonstration with too few perceived frames, a permission: `robotlib.common.errors.exit_code`) is
 status ``bad-input``, anything else status ``error``, each with its reason in one line. It
 writes the run's files to a temporary folder and returns them as bytes with the record, so the
 workers need no file system in common with the caller, and the caller writes them
@@ -19,8 +19,8 @@ import traceback
 from pathlib import Path
 from typing import Any
 
+from robotlib.common.errors import EXIT_BAD_INPUT, ImitationError, exit_code
 from robotlib.evaluate.grid import Cell
-from vision.errors import EXIT_BAD_INPUT, ImitationError, exit_code
 
 #: The Dask event topic on which a worker says it starts a cell (how tries are counted).
 START_TOPIC = "robotlib-evaluate-start"
@@ -78,7 +78,8 @@ def run_cell(params: dict[str, Any]) -> dict[str, Any]:
             imitate(cell.config(), Path(tmp), write_log=cell.write_log, quiet=True)
             files = {p.name: p.read_bytes() for p in sorted(Path(tmp).iterdir()) if p.is_file()}
     except Exception as exc:  # noqa: BLE001 - a cell's failure is recorded, never raised
-        # bad input (a permission too) as a command would exit 2 on it: vision.errors.exit_code
+        # bad input (a permission too) as a command would exit 2 on it:
+        # robotlib.common.errors.exit_code
         status = "bad-input" if exit_code(exc) == EXIT_BAD_INPUT else "error"
         error = one_line(exc)
     record = {"params": params, "status": status, "error": error,

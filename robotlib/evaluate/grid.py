@@ -44,6 +44,7 @@ from typing import Any
 
 from robotlib.backends.registry import BACKENDS
 from robotlib.backends.scene import default_scene
+from robotlib.common.errors import BadInput
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import (
     IMITATORS,
@@ -56,7 +57,6 @@ from robotlib.pipeline.config import (
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure import SOURCES
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 
 ALL = "all"
 #: The grid's dimensions besides the demonstration and the seed, which a summary groups by: in

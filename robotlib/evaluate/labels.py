@@ -30,9 +30,9 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
-from vision.errors import BadInput
 
 ACTIONS_FILE = Path(__file__).with_name("actions.toml")
 UTD_NAME = re.compile(r"^(a\d+)_s\d+_t\d+$")

@@ -36,9 +36,9 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from robotlib.common.output_files import atomic_write, staged_dir
 from robotlib.evaluate.grid import Cell
 from robotlib.evaluate.labels import SIDES, Label, Recognised
-from vision.outputs import atomic_write, staged_dir
 
 CELLS = "cells"
 RECORD = "cell.json"
@@ -167,7 +167,7 @@ def _text(value: Any) -> str:
 
 
 def write_atomically(path: Path, text: str) -> None:
-    """Write a text file whole or not at all (`vision.outputs.atomic_write`, synced)."""
+    """Write a text file whole or not at all (`output_files.atomic_write`, synced)."""
     with atomic_write(path, overwrite=True, fsync=True) as f:
         f.write(text.encode())
 

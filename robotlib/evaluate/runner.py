@@ -39,6 +39,8 @@ from typing import Any, TextIO
 
 from distributed import WorkerPlugin
 
+from robotlib.common.errors import BadInput, RuntimeFailure
+from robotlib.common.output_files import check_output_folder, staged_outputs
 from robotlib.evaluate import plots, summary
 from robotlib.evaluate.cells import START_TOPIC, one_line, run_cell
 from robotlib.evaluate.grid import Cell, Grid
@@ -56,8 +58,6 @@ from robotlib.evaluate.results import (
     write_atomically,
     write_csv,
 )
-from vision.errors import BadInput, RuntimeFailure
-from vision.outputs import check_output_folder, staged_outputs
 
 GRID_FILE = "grid.json"
 SUMMARY_FILE = "summary.json"
@@ -65,7 +65,7 @@ LOCK_FILE = ".lock"
 #: A cell that finished this way is not run again by --resume.
 FINISHED = ("ok", "bad-input")
 #: What an evaluation writes to its folder (a previous run's, without --resume or --force, is
-#: refused: `vision.outputs.check_output_folder`).
+#: refused: `robotlib.common.output_files.check_output_folder`).
 OUTPUTS = (GRID_FILE, RESULTS, SUMMARY_FILE, CELLS, *plots.PLOTS)
 DEFAULT_DASHBOARD = ":8787"
 

@@ -32,11 +32,11 @@ from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
 from robotlib.backends.stage import Stage, open_stage
+from robotlib.common.errors import BadInput
 from robotlib.fuzzy.learning import LearningCurves, MembershipNetworks
 from robotlib.fuzzy.membership import N_SETS, defuzzify_joints, fuzzify_joints, map_range
 from robotlib.fuzzy.perception import Perceiver, fill_missing, select_inputs
 from robotlib.fuzzy.scenes import FuzzyScene, make_scene
-from vision.errors import BadInput
 
 FuzzyStage = Stage[FuzzyScene]
 

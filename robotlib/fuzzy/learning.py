@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.neural_network import MLPRegressor
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 @dataclass(frozen=True)

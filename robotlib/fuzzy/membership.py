@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 N_SETS = 5  # fuzzy sets per joint (Fig. 4.8)
 SET_NAMES = ("low", "half-low", "middle", "half-high", "high")

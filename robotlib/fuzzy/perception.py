@@ -31,10 +31,10 @@ from numpy.typing import NDArray
 
 from robotlib.backends.camera_sensor import NoiseModel, to_frame
 from robotlib.backends.world import RenderedView
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.blobs import MIN_AREA_PX, blobs
 from robotlib.pipeline.classify import classify
 from vision.colour_table import DEFAULT_CLASSES, ColourTable
-from vision.errors import BadInput
 from vision.table_training import train_colour_table
 
 MODES = ("colour-table", "oracle")

@@ -47,8 +47,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib import scenes
+from robotlib.common.errors import BadInput
 from robotlib.robots import Robot, load_robot
-from vision.errors import BadInput
 
 ACTORS = {"ers210": "aibo-ers210", "ers7": "aibo-ers7", "nao": "nao"}
 IMITATORS = {"ers210": "aibo-ers210", "ers7": "aibo-ers7"}

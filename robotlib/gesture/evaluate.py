@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.read import hand_path, read_gesture
 from robotlib.gesture.recognise import recognise_path
 from robotlib.gesture.records import Figure, GestureReading
@@ -36,7 +37,6 @@ from robotlib.motion import (
     make_figure,
 )
 from robotlib.motion.figures import FIGURES, figure_frames, figure_path, figure_truth
-from vision.errors import BadInput
 
 # UTD-MHAD actions performed with the right arm, and the figure each one draws (DESIGN.md §14).
 # Triangles are drawn in either sense, so only their kind (and 3 corners) is expected.

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 FORWARD = np.array([1.0, 0.0, 0.0])  # body frame: x forward, y left, z up
 UP = np.array([0.0, 0.0, 1.0])

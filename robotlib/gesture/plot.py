@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.records import GestureReading
-from vision.errors import BadInput
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

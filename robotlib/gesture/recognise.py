@@ -16,12 +16,12 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture import models
 from robotlib.gesture.clean import clean_strokes, strokes_size
 from robotlib.gesture.models import Hypothesis
 from robotlib.gesture.pieces import PathMeasure, piece_tables
 from robotlib.gesture.records import KINDS, Figure, FreeFit
-from vision.errors import BadInput
 
 MIN_POINTS = 3  # a drawing needs at least this many distinct points
 MAX_POINTS = 80  # longer drawings are resampled along their length to this many points

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 @dataclass(frozen=True)

@@ -36,13 +36,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture import models
 from robotlib.gesture.models import Hypothesis
 from robotlib.gesture.pieces import PathMeasure, piece_tables
 from robotlib.gesture.plane import DrawingPlane, frontal_plane
 from robotlib.gesture.reach import reach_cost, sphere_arc_length
 from robotlib.gesture.records import DrawingPart
-from vision.errors import BadInput
 
 MIN_FRAMES = 5  # fewer valid frames than this hold no gesture
 MAX_SEARCH_POINTS = 60  # longer paths are searched at a reduced rate, then refined

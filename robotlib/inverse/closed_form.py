@@ -28,8 +28,8 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.robots import Arm
-from vision.errors import BadInput
 from vision.stick_figure import stick_directions
 
 SINGULAR_COS = np.sin(np.radians(1.0))  # within 1° of a singular direction

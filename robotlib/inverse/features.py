@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.robots import Arm
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg, stick_directions
 
 

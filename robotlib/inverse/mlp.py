@@ -21,8 +21,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse.lm import levenberg_marquardt
-from vision.errors import BadInput
 
 
 def n_params(n_in: int, n_hidden: int, n_out: int) -> int:

@@ -65,6 +65,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from threadpoolctl import threadpool_limits
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse.closed_form import ClosedFormInverse
 from robotlib.inverse.features import (
     check_sticks,
@@ -78,7 +79,6 @@ from robotlib.inverse.mlp import TanhMLP
 from robotlib.inverse.training_data import TrainingData, make_training_data
 from robotlib.inverse.workspace import Workspace, default_workspace
 from robotlib.robots import Arm, load_robot
-from vision.errors import BadInput
 from vision.stick_figure import stick_directions
 
 FORMAT = "robotlib-inverse-nets"
@@ -325,8 +325,8 @@ def train_inverse_models(robot: str = "nao", arm: str = "right", seed: int = 0,
     models = InverseModels(robot=robot, arm=arm, seed=seed, **hyperparameters).fit(
         progress=progress)
     if plot_dir is not None:
+        from robotlib.common.output_files import staged_outputs
         from robotlib.inverse.plots import plot_learning_curves
-        from vision.outputs import staged_outputs
 
         # checked by the command before training (its --force)
         with staged_outputs(plot_dir, REPORT_FILES, force=True, what="--report") as staging:

@@ -14,13 +14,13 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import atomic_write
 from robotlib.inverse.mlp import TanhMLP
 from robotlib.inverse.nets import FORMAT, FORMAT_VERSION, NET_NAMES, InverseModels
 from robotlib.inverse.workspace import Workspace
 from robotlib.robots import load_robot
 from vision.artefact_io import finite_float, finite_int, load_npz, parse_json
-from vision.errors import BadInput
-from vision.outputs import atomic_write
 
 MAX_FILE_BYTES = 64 * 1024 * 1024
 MAX_ARRAY_BYTES = 16 * 1024 * 1024

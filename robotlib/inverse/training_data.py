@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse.features import (
     elbow_singular_deg,
     shoulder_singular_deg,
@@ -16,7 +17,6 @@ from robotlib.inverse.features import (
 )
 from robotlib.inverse.workspace import Workspace
 from robotlib.robots import Arm
-from vision.errors import BadInput
 from vision.stick_figure import stick_directions
 
 

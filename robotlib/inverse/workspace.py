@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.robots import Arm
-from vision.errors import BadInput
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ Both ranges are half-open: ``[start, end)`` and ``A:B`` like a Python slice, whe
 keeps every message from frame A's log time up to (not including) frame B's. The crop is a new,
 complete log with the original log times, the source's metadata plus ``cropped_from`` and
 ``crop``. It is written as ``OUT.partial`` beside the output and renamed into place only when
-complete (vision.outputs), so a failed crop leaves nothing behind and an earlier OUT as it
-was; it never overwrites its input, and never replaces a symlink, device or FIFO.
+complete (robotlib.common.output_files), so a failed crop leaves nothing behind and an
+earlier OUT as it was; it never overwrites its input, and never replaces a symlink, device or FIFO.
 """
 
 from __future__ import annotations
@@ -17,11 +17,11 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import check_destination
 from robotlib.log import topics
 from robotlib.log.reader import LogReader
 from robotlib.log.writer import LogWriter, partial_path
-from vision.errors import BadInput
-from vision.outputs import check_destination
 
 
 @dataclass(frozen=True)

@@ -60,9 +60,9 @@ from typing import Any
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from robotlib.log.reader import LogReader
-from vision.errors import BadInput
 
 PROFILE = ""  # a plain MCAP file: Foxglove needs no profile for JSON channels
 LIBRARY = "robotlib.log.foxglove/1"

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from robotlib.log.reader import LogReader
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg, stick_directions
 
 MIN_SPEED_DEG_S = 8.0  # a resting arm jitters by 1-6 deg/s in perception; drawing is >= 10

@@ -42,11 +42,11 @@ from typing import Any, BinaryIO, NoReturn
 import zstandard
 from mcap.opcode import Opcode
 
+from robotlib.common.errors import BadInput
 from robotlib.log import schema as S
 from robotlib.log import topics as T
 from robotlib.log.losses import Recovery, _Kept, _Lost, _Sequences
 from robotlib.log.writer import LIBRARY, MAGIC, RESERVED_METADATA
-from vision.errors import BadInput
 
 MAX_RECORD_BYTES = 80 * 1024 * 1024  # any one record in the file
 MAX_CHUNK_BYTES = 64 * 1024 * 1024  # a decompressed chunk

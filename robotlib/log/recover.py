@@ -14,12 +14,12 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import check_destination, temporary_name
 from robotlib.log.crop import same_file
 from robotlib.log.losses import Recovery
 from robotlib.log.reader import LogReader
 from robotlib.log.writer import LogWriter, partial_path
-from vision.errors import BadInput
-from vision.outputs import check_destination, temporary_name
 
 
 @dataclass(frozen=True)

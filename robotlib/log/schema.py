@@ -25,8 +25,8 @@ from typing import TYPE_CHECKING, Any
 
 from jsonschema import Draft202012Validator, validators
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics as T
-from vision.errors import BadInput
 
 if TYPE_CHECKING:
     from vision.camera import Camera

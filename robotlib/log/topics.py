@@ -16,7 +16,7 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 FRAME = "/camera/frame"
 BLOBS = "/vision/blobs"

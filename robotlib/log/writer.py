@@ -13,9 +13,10 @@ Crash safety: a chunk is closed when it spans ``chunk_duration_s`` of log time o
 disk). A process killed at any instant leaves every closed chunk readable; `LogReader` recovers
 them and says what was lost.
 
-Nothing is destroyed (vision.outputs): a recording in progress is ``OUT.partial``, beside
-``OUT``, locked by the writing process; only a complete log (closed without an error) is moved
-to ``OUT``, in one rename, and only then does it replace an existing ``OUT`` (``overwrite``).
+Nothing is destroyed (robotlib.common.output_files): a recording in progress is
+``OUT.partial``, beside ``OUT``, locked by the writing process; only a complete log (closed
+without an error) is moved to ``OUT``, in one rename, and only then does it replace an
+existing ``OUT`` (``overwrite``).
 After a kill ``OUT.partial`` is left, readable, for ``robotlib log recover OUT.partial OUT``;
 a new writer refuses to start while it is there. After an error in the with-block the partial
 log is closed properly and kept if it holds messages (removed if it holds none); ``OUT`` is
@@ -55,10 +56,10 @@ from mcap.records import (
     SummaryOffset,
 )
 
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import check_destination, commit_file
 from robotlib.log import schema as S
 from robotlib.log import topics as T
-from vision.errors import BadInput
-from vision.outputs import check_destination, commit_file
 
 try:
     import fcntl

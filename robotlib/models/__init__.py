@@ -17,10 +17,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse import nets_file
 from vision import table_file
 from vision.colour_table import ColourTable
-from vision.errors import BadInput
 
 if TYPE_CHECKING:
     from robotlib.inverse.nets import InverseModels

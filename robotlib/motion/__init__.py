@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from robotlib.common.errors import BadInput
 from robotlib.motion.body_frame import arm_directions_in_body, body_axes
 from robotlib.motion.bvh import parse_bvh, read_bvh
 from robotlib.motion.c3d import parse_c3d, read_c3d
@@ -36,7 +37,6 @@ from robotlib.motion.resample import (
 from robotlib.motion.roles import ROLES, RoleMap, parse_role_spec, resolve_roles, role_points
 from robotlib.motion.trc import parse_trc, read_trc
 from robotlib.motion.world_frame import FRAMES, arm_directions_in_world
-from vision.errors import BadInput
 
 #: The demonstrator puppet's upper arm and forearm (`ArmGeometry`, DESIGN.md §5).
 DEMONSTRATOR_SEGMENTS_M = (ArmGeometry.upper_arm_m, ArmGeometry.forearm_m)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from vision.errors import BadInput
-from vision.files import check_input_file, read_regular
+from robotlib.common.errors import BadInput
+from robotlib.common.input_files import check_input_file, read_regular
 
 UNIT_TO_M: dict[str, float] = {
     "m": 1.0,

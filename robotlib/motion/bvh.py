@@ -28,9 +28,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.motion._io import MAX_POINTS, check_recording, read_text, unit_scale
 from robotlib.motion.records import PointTrajectories
-from vision.errors import BadInput
 
 _CHANNELS = {
     "xposition": ("p", 0),

@@ -38,9 +38,9 @@ from pathlib import Path
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.motion._io import MAX_SAMPLES, check_recording, read_bytes, unit_scale
 from robotlib.motion.records import PointTrajectories
-from vision.errors import BadInput
 
 BLOCK = 512
 KEY = 0x50

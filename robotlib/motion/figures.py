@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.motion.records import ArmMotion
 from robotlib.motion.registration import slerp
 from robotlib.motion.resample import DEFAULT_FPS, check_fps
-from vision.errors import BadInput
 
 FIGURES: tuple[str, ...] = (
     "hline", "vline", "circle",

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.robots import Arm
 from robotlib.robots.kinematics import axis_rotation
-from vision.errors import BadInput
 from vision.stick_figure import direction_to_rq
 
 PARALLEL_EPS = 1e-9

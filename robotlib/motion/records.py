@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 from vision.stick_figure import direction_to_rq
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.motion.records import ArmMotion
-from vision.errors import BadInput
 
 REGISTRATION_FRAMES = 10  # the thesis's Lmax averaging window
 STRETCHED_RIGHT = (0.0, -1.0, 0.0)  # body frame: out to the demonstrator's right, r = q = 0

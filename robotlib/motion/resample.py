@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 DEFAULT_FPS = 15.0  # the thesis's camera rate (Nao top camera, 320x240 YUV422)
 DEFAULT_MAX_GAP_S = 0.25  # longest run of missing samples bridged by interpolation

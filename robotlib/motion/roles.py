@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.motion.records import PointTrajectories
-from vision.errors import BadInput
 
 ROLES: tuple[str, ...] = ("right_shoulder", "right_elbow", "right_wrist", "left_shoulder", "pelvis")
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.motion._io import (
     MAX_DURATION_S,
     MAX_POINTS,
@@ -24,7 +25,6 @@ from robotlib.motion._io import (
     unit_scale,
 )
 from robotlib.motion.records import PointTrajectories
-from vision.errors import BadInput
 
 MAX_MARKERS = MAX_POINTS  # robotlib.motion._io says why
 

@@ -28,8 +28,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.motion.body_frame import body_axes
-from vision.errors import BadInput
 
 #: The frames a recorded arm can be expressed in: the torso of each sample, or the world.
 FRAMES = ("body", "world")

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 FloatArray = NDArray[np.float64]
 

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.msi.arm import ArmGeometry, clip_to_limits, hand_position, jacobian
-from vision.errors import BadInput
 
 FloatArray = NDArray[np.float64]
 

@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.msi.arm import ArmGeometry
 from robotlib.msi.controller import ControllerParams, Movement, reach
 from robotlib.msi.sgd_search import SgdParams, sgd_search
 from robotlib.msi.watcher import ScoreParams, exhaustive_search
 from robotlib.msi.world import Frame, Scene, WorldLayout, make_scene, watcher_view
-from vision.errors import BadInput
 
 FloatArray = NDArray[np.float64]
 SEARCHES = ("exhaustive", "sgd")

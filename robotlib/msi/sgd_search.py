@@ -22,10 +22,10 @@ from functools import partial
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.msi.arm import ArmGeometry, inverse
 from robotlib.msi.controller import ControllerParams, simulate_open_loop_one
 from robotlib.msi.watcher import ScoreParams, WatcherView, _check_observations, discounted_distance
-from vision.errors import BadInput
 
 FloatArray = NDArray[np.float64]
 

@@ -23,9 +23,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.msi.arm import ArmGeometry, Pose2D, inverse
 from robotlib.msi.controller import ControllerParams, simulate_open_loop
-from vision.errors import BadInput
 
 FloatArray = NDArray[np.float64]
 

@@ -22,9 +22,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib import scenes
+from robotlib.common.errors import BadInput
 from robotlib.msi.arm import ArmGeometry, Pose2D, forward, inverse
 from robotlib.msi.watcher import WatcherView
-from vision.errors import BadInput
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -36,11 +36,11 @@ from robotlib.backends import naoqi_api as api
 from robotlib.backends.camera_sensor import NoiseModel, sense
 from robotlib.backends.scene import default_scene
 from robotlib.backends.world import DEMONSTRATOR, ROBOT, BoardPose, open_world
+from robotlib.common.errors import BadInput, RuntimeFailure
 from robotlib.motion.puppet import puppet_joints
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration, demonstration
 from robotlib.robots import load_robot
-from vision.errors import BadInput, RuntimeFailure
 
 TICK_S = 1.0 / 120.0  # the world's control tick: two physics steps of 1/240 s
 WAIT_S = 5.0  # how long a service call waits for the world's thread (wall clock)

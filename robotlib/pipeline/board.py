@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.backends.world import BoardPose
+from robotlib.common.errors import BadInput
 from robotlib.robots import Arm
-from vision.errors import BadInput
 
 BOARD_SIZE_M = (0.30, 0.30)  # a square board, larger than any figure the arm reaches
 FACING_PRIOR_M = 0.01  # the prior's weight, as a spread (m) along the robot's forward axis

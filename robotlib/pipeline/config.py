@@ -19,14 +19,14 @@ from typing import Any
 
 from robotlib.backends.registry import BACKENDS
 from robotlib.backends.scene import default_scene
+from robotlib.common.errors import BadInput
+from robotlib.common.input_files import check_input_file
 from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion import check_motion_path
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure import SOURCES
 from robotlib.robots import load_robot
-from vision.errors import BadInput
-from vision.files import check_input_file
 
 IMITATORS = ("nao", "nao-v32", "nao-v5")  # robots with the Nao's four-joint right arm
 #: What the robot imitates (DESIGN.md §14): the arm's posture (the thesis's way), the hand's

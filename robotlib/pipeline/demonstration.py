@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.motion import ArmMotion, FigureSpec, load_motion, make_figure, with_registration
 from robotlib.motion.puppet import puppet_joints
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 from vision.stick_figure import direction_to_rq
 
 REGISTRATION, TRANSITION, DEMONSTRATION = "registration", "transition", "demonstration"

@@ -41,12 +41,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robotlib.backends.world import BoardPose, PenTrace, runs
+from robotlib.common.errors import BadInput
 from robotlib.gesture import pen_down_strokes, read_gesture, recognise_strokes
 from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration
-from vision.errors import BadInput
 
 RESAMPLE_POINTS = 100
 LINE_MAX_ASPECT = 0.25  # minor/major principal spread at most this: a line

@@ -23,9 +23,9 @@ from numpy.typing import ArrayLike, NDArray
 from robotlib.backends.base import RobotBackend
 from robotlib.backends.registry import BACKENDS
 from robotlib.backends.world import BoardPose, CollisionTrace, PenTrace
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.records import Targets
 from robotlib.robots import Arm
-from vision.errors import BadInput
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from robotlib.backends.camera_sensor import NoiseModel, sense
 from robotlib.backends.scene import default_scene
 from robotlib.backends.world import DEMONSTRATOR, ROBOT, RenderedView, open_world
+from robotlib.common.errors import BadInput
 from robotlib.log import LogReader, Recovery, topics
 from robotlib.log.schema import CameraFrame, CameraModel
 from robotlib.motion import ArmMotion
@@ -34,7 +35,6 @@ from robotlib.pipeline.demonstration import (
 )
 from robotlib.pipeline.records import GroundTruth, Observation
 from robotlib.robots import load_robot
-from vision.errors import BadInput
 from vision.frame import YUV422Frame
 from vision.stick_figure import stick_directions
 

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.backends.world import BoardPose
+from robotlib.common.errors import BadInput
 from robotlib.gesture import (
     GestureReading,
     Placement,
@@ -42,7 +43,6 @@ from robotlib.pipeline.config import FIGURE, PATH
 from robotlib.pipeline.pen_plan import PenPlan, lift_height, plan_pen
 from robotlib.pipeline.pen_reach import comfortable_region
 from robotlib.robots import Arm, load_robot
-from vision.errors import BadInput
 from vision.stick_figure import stick_directions
 
 REGION_MARGIN_M = 0.01  # free border kept inside the comfortable region

@@ -29,6 +29,13 @@ from numpy.typing import NDArray
 from robotlib.backends.registry import BACKENDS
 from robotlib.backends.scene import default_scene
 from robotlib.backends.world import BoardPose
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import (
+    Kind,
+    check_destination,
+    check_output_folder,
+    staged_outputs,
+)
 from robotlib.gesture import pen_down_strokes
 from robotlib.log import LogReader, LogWriter, Recovery
 from robotlib.models import load_colour_table
@@ -74,13 +81,11 @@ from robotlib.pipeline.stick_figure import SOURCES, bridge_gaps, max_gap_frames
 from robotlib.pipeline.targets import postprocess
 from robotlib.robots import load_robot
 from vision.colour_table import ColourTable
-from vision.errors import BadInput
-from vision.outputs import Kind, check_destination, check_output_folder, staged_outputs
 
 Progress = Callable[[int, int], None]
 
 #: The files `imitate` writes to its folder; one of them there already is a previous run's
-#: (refused without ``force``: `vision.outputs.check_output_folder`).
+#: (refused without ``force``: `robotlib.common.output_files.check_output_folder`).
 IMITATE_OUTPUTS = ("metrics.json", "drawing.png", "joints.png", "scene.png", "perception.mcap")
 #: The files `replay` writes (its log is never among them, nor replaced).
 REPLAY_OUTPUTS = ("metrics.json", "drawing.png", "joints.png", "scene.png")

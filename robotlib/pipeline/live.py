@@ -50,6 +50,8 @@ from robotlib.backends.naoqi_client import (
     RobotLost,
 )
 from robotlib.backends.world import BoardPose
+from robotlib.common.errors import BadInput
+from robotlib.common.output_files import check_output_folder, staged_outputs
 from robotlib.log import topics
 from robotlib.log.schema import CameraModel
 from robotlib.pipeline import messages
@@ -68,9 +70,7 @@ from robotlib.pipeline.job import (
 from robotlib.pipeline.records import Observation, PerceivedFrame, Perception
 from robotlib.pipeline.stick_figure import SOURCES
 from robotlib.robots import Arm, load_robot
-from vision.errors import BadInput
 from vision.frame import YUV422Frame
-from vision.outputs import check_output_folder, staged_outputs
 from vision.stick_figure import stick_directions
 
 REGISTRATION_FRAMES = 10  # the arm stretched out at the start, as in the offline job

@@ -24,10 +24,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robotlib.backends.world import BoardPose
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.pen_reach import pen_ik
 from robotlib.pipeline.records import Targets
 from robotlib.robots import Arm
-from vision.errors import BadInput
 
 # Between two targets the joints move on their own, so the pen strays from the stroke's
 # chord; at 4 mm the ink zigzagged at the targets' period, ~2 mm across a triangle's side

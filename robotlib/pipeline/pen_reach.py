@@ -30,9 +30,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
 from robotlib.backends.world import BoardPose
+from robotlib.common.errors import BadInput
 from robotlib.gesture.retarget import Region
 from robotlib.robots import Arm, load_robot
-from vision.errors import BadInput
 
 REACH_TOLERANCE_M = 0.001
 LIMIT_MARGIN_DEG = 5.0

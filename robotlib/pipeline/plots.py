@@ -127,10 +127,10 @@ def save_scene(path: Path, rgb: NDArray[np.uint8],
                collisions: dict[str, Any] | None = None) -> None:
     """The robot at its board after drawing (like the thesis's Figs. 4.23-4.25), with its
     collisions listed (`collision_lines`; red where a backend marked them); encoded in memory,
-    so that any path works (`vision.outputs.write_image`)."""
+    so that any path works (`robotlib.common.output_files.write_image`)."""
     import cv2
 
-    from vision.outputs import write_image
+    from robotlib.common.output_files import write_image
 
     img = np.ascontiguousarray(rgb[:, :, ::-1])
     for i, line in enumerate(collision_lines(collisions)):

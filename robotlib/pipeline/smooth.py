@@ -17,8 +17,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.inverse.features import present_rows
-from vision.errors import BadInput
 
 WINDOW = 5  # frames, the thesis's
 

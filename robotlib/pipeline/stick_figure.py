@@ -27,6 +27,7 @@ from typing import ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.motion.world_frame import reach_elbow
 from robotlib.pipeline.markers import MarkerFinder, MarkerObservation
 from robotlib.pipeline.records import (
@@ -41,7 +42,6 @@ from robotlib.registry import Registry
 from vision import perspective
 from vision.camera import Camera
 from vision.colour_table import ColourTable
-from vision.errors import BadInput
 from vision.estimate import StickFigureEstimator, WristRay
 from vision.markers import Markers
 from vision.orthographic import OrthographicEstimator

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.smooth import WINDOW, check_joints, moving_average
-from vision.errors import BadInput
 
 STEP = 3  # frames between targets in the main job
 

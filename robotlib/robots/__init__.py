@@ -13,9 +13,9 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.robots.description import Description, Joint, load_description
 from robotlib.robots.kinematics import ForwardModel
-from vision.errors import BadInput
 from vision.stick_figure import stick_from_points
 
 ROBOTS = ("nao-v32", "nao-v5", "aibo-ers210", "aibo-ers7", "demonstrator")

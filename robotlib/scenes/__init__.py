@@ -20,7 +20,7 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 KINDS = ("imitation", "fuzzy", "msi")
 

@@ -17,10 +17,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.training.labelled_frames import LabelledFrame, labelled_frames
 from vision import table_file
 from vision.colour_table import DEFAULT_CLASSES, ColourTable
-from vision.errors import BadInput
 from vision.grnn import bake_lut, sigma_curve
 from vision.plots import plot_resolution_study, plot_sigma_curve
 from vision.studies import resolution_study
@@ -117,7 +117,7 @@ def train_default_colour_table(out: Path, n_frames: int = 60, seed: int = 0,
     out.parent.mkdir(parents=True, exist_ok=True)
     table_file.save(table, out)
     if report is not None:  # checked by the command before training (its --force)
-        from vision.outputs import staged_outputs
+        from robotlib.common.output_files import staged_outputs
 
         with staged_outputs(report, REPORT_FILES, force=True, what="--report") as staging:
             plot_sigma_curve(curve, staging.path / "sigma_curve.png",

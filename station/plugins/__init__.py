@@ -35,8 +35,8 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from station.protocol import Message
-from vision.errors import BadInput
 
 GROUP = "station.plugins"
 

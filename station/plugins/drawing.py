@@ -19,12 +19,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from robotlib.pipeline.drawing import board_uv, classify_path, shape_error
 from station import draw
 from station.plugins import Plugin, View
 from station.protocol import Message
-from vision.errors import BadInput
 
 if TYPE_CHECKING:
     from robotlib.robots import Arm

@@ -18,9 +18,9 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from station import draw
 from station.plugins import ResultPlugin, View
-from vision.errors import BadInput
 
 ACTOR = (40, 90, 220)
 IMITATOR = (220, 40, 40)

@@ -21,13 +21,13 @@ from collections.abc import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from robotlib.pipeline.smooth import WINDOW, moving_average
 from robotlib.pipeline.targets import target_indices
 from station import draw
 from station.plugins import Plugin, View
 from station.protocol import Message
-from vision.errors import BadInput
 
 MAX_POINTS = 5000  # history kept per topic
 

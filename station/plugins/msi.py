@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from station import draw
 from station.plugins import ResultPlugin, View
-from vision.errors import BadInput
 
 TARGET = (40, 90, 230)
 TRUE = (0, 160, 0)

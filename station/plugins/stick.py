@@ -18,11 +18,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from station import draw
 from station.plugins import Plugin, View
 from station.protocol import Message
-from vision.errors import BadInput
 from vision.stick_figure import angle_between_deg, stick_directions
 
 if TYPE_CHECKING:

@@ -19,6 +19,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 from robotlib.pipeline.blobs import blobs as find_blobs
 from station import draw
@@ -27,7 +28,6 @@ from station.plugins.raw import frame_rgb
 from station.protocol import Message
 from vision import table_file
 from vision.colour_table import DEFAULT_CLASSES, ColourTable
-from vision.errors import BadInput
 from vision.frame import YUV422Frame
 
 SCALE = 2

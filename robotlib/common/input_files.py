@@ -6,7 +6,7 @@ line that says what is there instead: a folder, a FIFO, nothing, no permission);
 `read_regular` reads a regular file whose stat is known, refusing one larger than a limit
 (before anything is allocated) or one that grew while it was read. Used by the motion readers
 (robotlib.motion._io), the artefact reader (vision.artefact_io) and the output checks
-(vision.outputs).
+(robotlib.common.output_files).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import os
 import stat
 from pathlib import Path
 
-from vision.errors import BadInput
+from robotlib.common.errors import BadInput
 
 
 def stat_path(p: Path, missing: str, unreachable: str) -> os.stat_result:

@@ -5,9 +5,9 @@
   unknown joint name, a damaged log). Front ends print it in one line and exit with code 2.
 - `RuntimeFailure`: the job could not finish although its input was fine. Exit code 1.
 
-It lives in `vision`, the lowest layer of DESIGN.md §2 (vision depends on nothing of ours), so
-that every package (vision, robotlib, station, sim_models) can raise and catch the same classes
-without an import cycle. It imports nothing.
+It lives in the base layer `robotlib.common`, which every package (vision, robotlib, station,
+sim_models) may import and which imports nothing of ours, so that all raise and catch the same
+classes without an import cycle.
 
 `exit_code` is the one rule for every command's exit code (`robotlib` and `station` both use
 it): bad input 2, a permission the user's paths lack 2 as well (the user named a file or folder

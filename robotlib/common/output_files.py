@@ -67,8 +67,8 @@ b'done'
 >>> sorted(p.name for p in folder.iterdir())
 ['a.txt', 'run']
 
-It lives in `vision`, the lowest layer (DESIGN.md §2), like `vision.errors`, so that every
-package can use it (vision's colour-table file too).
+It lives in the base layer `robotlib.common`, like the errors, so that every package can use
+it (vision's colour-table file too).
 
 Limits: a kill between the two renames of a folder swap leaves the old results under
 ``.NAME.old-PID`` beside the destination (nothing is lost, but the destination is missing
@@ -92,8 +92,8 @@ from typing import Any, BinaryIO, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from vision.errors import BadInput
-from vision.files import stat_path
+from robotlib.common.errors import BadInput
+from robotlib.common.input_files import stat_path
 
 Kind = Literal["file", "dir"]
 
