@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.arc_length import resample_by_arc_length
 from robotlib.common.errors import BadInput
 from robotlib.gesture import models
 from robotlib.gesture.clean import clean_strokes, strokes_size
@@ -29,17 +30,6 @@ MAX_POINTS = 80  # longer drawings are resampled along their length to this many
 
 def _extent(q: NDArray[np.float64]) -> float:
     return float(np.linalg.norm(np.ptp(q, axis=0)))
-
-
-def _resample(q: NDArray[np.float64], depth: NDArray[np.float64], n: int
-              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.intp]]:
-    """n points at equal steps of path length (corners may be cut by half a step), with the
-    index of the input point each one came from."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
-    t = np.linspace(0.0, s[-1], n)
-    out = np.stack([np.interp(t, s, q[:, 0]), np.interp(t, s, q[:, 1])], axis=1)
-    index = np.clip(np.searchsorted(s, t), 0, len(q) - 1)
-    return out, np.interp(t, s, depth), index
 
 
 def figure_of(h: Hypothesis, segment: tuple[int, int], q: NDArray[np.float64]) -> Figure:
@@ -99,7 +89,10 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
         raise BadInput(f"recognise: the drawing is smaller than {models.TAU_FLOOR_M * 100:.0f} cm")
     jitter = models.jitter_m(np.concatenate([q, d[:, None]], axis=1))
     if len(q) > MAX_POINTS:
-        q, d, _ = _resample(q, d, MAX_POINTS)
+        # equal steps of path length on the plane, the depth carried along (a corner may be
+        # cut by half a step)
+        qd = resample_by_arc_length(np.column_stack([q, d]), MAX_POINTS, dims=2)
+        q, d = qd[:, :2], qd[:, 2]
     step2 = np.linalg.norm(np.diff(q, axis=0), axis=1)
     step = np.sqrt(step2**2 + np.diff(d) ** 2)
     tau, tau_d = models.tolerances(size, jitter)

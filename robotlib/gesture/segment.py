@@ -36,6 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.arc_length import cumulative_arc_length
 from robotlib.common.errors import BadInput
 from robotlib.gesture import models
 from robotlib.gesture.models import Hypothesis
@@ -234,7 +235,7 @@ def search_drawing(path_m: ArrayLike, in_air: bool = False) -> tuple[DrawingPart
     frontal plane (``part.plane``) to its own span, in frames of the valid rows (subtract
     ``prepare_path``'s first frame to index ``part.plane.project`` of those rows)."""
     points, frames = prepare_path(path_m)
-    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    arc = cumulative_arc_length(points)
     step = np.diff(arc)
     weights = 0.5 * (np.concatenate([step, [0.0]]) + np.concatenate([[0.0], step]))
     depth = drawing_depth(points, weights)

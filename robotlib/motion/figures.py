@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.arc_length import resample_by_arc_length
 from robotlib.common.errors import BadInput
 from robotlib.motion.records import ArmMotion
 from robotlib.motion.registration import slerp
@@ -186,14 +187,6 @@ def _length(kind: str, size: float) -> float:
             "cross": (2 + np.sqrt(0.5)) * size, "wave": WAVE_SWEEPS * size}.get(kind, size)
 
 
-def _polyline(corners: NDArray[np.float64], n: int) -> NDArray[np.float64]:
-    """n points at equal arc-length steps along a polyline of corners (K, 2)."""
-    seg = np.linalg.norm(np.diff(corners, axis=0), axis=1)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    t = np.linspace(0.0, s[-1], n)
-    return np.stack([np.interp(t, s, corners[:, 0]), np.interp(t, s, corners[:, 1])], axis=1)
-
-
 def _figure(spec: FigureSpec, fps: float) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """The board path (N, 2) and which frames are on the board (N,); off the board (a cross's
     pen-up move) the path is where the wrist is over the board."""
@@ -257,7 +250,7 @@ def _new_figure(kind: str, size: float, cu: float, cv: float, s: NDArray[np.floa
     corners = figure_waypoints(FigureSpec(kind, size_m=size, centre_m=(cu, cv),
                                           clockwise=spec.clockwise))
     if kind in ("triangle", "square"):
-        return _polyline(corners[0], n), on
+        return resample_by_arc_length(corners[0], n), on
     # cross: stroke, pen-up move (off the board), stroke, at one speed
     first, second = corners
     lift = np.linalg.norm(second[0] - first[-1])

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.arc_length import cumulative_arc_length
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
 from robotlib.gesture import (
@@ -125,13 +126,11 @@ def target_demo_frames(plan: GoalPlan) -> NDArray[np.int64]:
     the board takes the frame of the pressing target nearest before it (the first ones, the
     first's). This lines the robot's posture up with the demonstrator's (`reproduction`)."""
     part, uv = plan.reading.part, plan.reading.path_uv_m
-    demo_arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(uv, axis=0), axis=1))])
+    demo_arc = cumulative_arc_length(uv)
     frames_of_part = np.arange(part.first, part.first + len(uv))
     pressed = np.flatnonzero(plan.pen.pressed)
     ink = plan.pen.uv_m[pressed]
-    step = np.linalg.norm(np.diff(ink, axis=0), axis=1)
-    same_stroke = np.diff(plan.pen.stroke[pressed]) == 0
-    ink_arc = np.concatenate([[0.0], np.cumsum(np.where(same_stroke, step, 0.0))])
+    ink_arc = cumulative_arc_length(ink, counted=np.diff(plan.pen.stroke[pressed]) == 0)
     share = ink_arc / ink_arc[-1] if ink_arc[-1] > 0 else np.zeros_like(ink_arc)
     at = share * demo_arc[-1]
     mapped = np.rint(np.interp(at, demo_arc, frames_of_part)).astype(np.int64)

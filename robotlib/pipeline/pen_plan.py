@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.arc_length import resample_by_arc_length
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
 from robotlib.pipeline.pen_reach import pen_ik
@@ -61,17 +62,6 @@ class PenPlan:
         return Targets(names, self.q, np.arange(len(self.q)))
 
 
-def _resample(points: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
-    """Points along a polyline every ``step_m`` of arc (its ends kept)."""
-    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    arc = np.concatenate([[0.0], np.cumsum(seg)])
-    if arc[-1] == 0.0:
-        return points[:1]
-    n = max(int(np.ceil(arc[-1] / step_m)), 1) + 1
-    s = np.linspace(0.0, arc[-1], n)
-    return np.stack([np.interp(s, arc, points[:, k]) for k in range(2)], axis=1)
-
-
 def check_strokes(strokes: Sequence[ArrayLike]) -> list[NDArray[np.float64]]:
     """Strokes as finite (K, 2) arrays, K >= 1, at least one stroke; else `BadInput`."""
     out = [np.asarray(s, dtype=float) for s in strokes]
@@ -105,10 +95,10 @@ def pen_path(strokes: Sequence[ArrayLike], lift_m: float
     for i, stroke in enumerate(check_strokes(strokes)):
         start = stroke[0]
         if uv:  # across from the last stroke's end, the pen up
-            across = _resample(np.stack([uv[-1][-1], start]), MOVE_STEP_M)[1:-1]
+            across = resample_by_arc_length(np.stack([uv[-1][-1], start]), step=MOVE_STEP_M)[1:-1]
             add(across, np.full(len(across), lift_m), -1)
         add(np.repeat(start[None], len(down), axis=0), down, -1, True)
-        trace = _resample(stroke, TRACE_STEP_M)
+        trace = resample_by_arc_length(stroke, step=TRACE_STEP_M)
         add(trace, np.zeros(len(trace)), i)
         add(np.repeat(trace[-1][None], len(down), axis=0), down[::-1], -1, True)
     return (np.concatenate(uv), np.concatenate(lift), np.concatenate(which),

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.arc_length import cumulative_arc_length
 from robotlib.common.errors import BadInput
 from robotlib.pipeline.smooth import WINDOW, check_joints, moving_average
 
@@ -43,7 +44,7 @@ def target_indices(smoothed: ArrayLike, step: int | None = STEP, n_targets: int 
         if n_targets is None or int(n_targets) < 1:
             raise BadInput("arc-length spacing needs n_targets >= 1")
         path = s[frames]
-        arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+        arc = cumulative_arc_length(path)
         if arc[-1] == 0.0:
             return frames[[0]]
         want = np.linspace(0.0, arc[-1], int(n_targets))
