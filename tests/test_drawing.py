@@ -1,10 +1,13 @@
-"""Board paths: shape error, closure and the shape classifier."""
+"""Board paths: shape error, closure, and the hline/vline/circle class read off the recogniser's
+figure."""
 
 import numpy as np
 import pytest
 
+from robotlib.arc_length import resample_by_arc_length
 from robotlib.common.errors import BadInput
-from robotlib.pipeline.drawing import board_uv, classify_path, closure, shape_error
+from robotlib.gesture import FigureName, recognise_path
+from robotlib.pipeline.drawing import board_uv, closure, shape_error
 
 T = np.linspace(0, 2 * np.pi, 80)
 CIRCLE = np.c_[0.1 * np.cos(T), 0.1 * np.sin(T)]
@@ -32,15 +35,35 @@ def test_shape_error_grows_with_distortion():
     (np.r_[HLINE, np.c_[np.full(40, 0.1), np.linspace(0, 0.2, 40)]], "other"),  # an L
     (CIRCLE[:40], "other"),  # half a circle
 ])
-def test_classifier(path, expected):
-    assert classify_path(path) == expected
+def test_the_class_is_the_recognised_figures(path, expected):
+    assert recognise_path(path).name.drawing_class == expected
 
 
-def test_classifier_tolerates_tremor():
+def test_the_class_tolerates_tremor():
     rng = np.random.default_rng(0)
     for path, expected in ((HLINE, "hline"), (VLINE, "vline"), (CIRCLE, "circle")):
         noisy = path + rng.normal(0, 0.004, path.shape)
-        assert classify_path(noisy) == expected
+        assert recognise_path(noisy).name.drawing_class == expected
+
+
+@pytest.mark.parametrize("name, expected", [
+    ("line left", "hline"), ("line right", "hline"), ("line up", "vline"),
+    ("line down", "vline"), ("line up-left", "other"), ("line", "other"),
+    ("circle cw", "circle"), ("circle", "circle"), ("triangle cw", "other"),
+    ("square ccw", "other"),
+    ("cross", "other"), ("wave", "other"), ("other", "other"),
+])
+def test_each_figure_has_one_class(name, expected):
+    assert FigureName.parse(name).drawing_class == expected
+
+
+def test_a_drawing_says_the_class_of_its_figures():
+    from robotlib.pipeline.drawing import compare
+
+    d = compare(HLINE, VLINE)  # the robot's ink read by the recogniser: a line up
+    assert d.robot_figure is not None and d.robot_figure["kind"] == "line"
+    assert d.robot_class == "vline" and d.demo_class is None  # no demonstration read yet
+    assert compare(HLINE, VLINE[:1]).robot_class is None  # one point: nothing drawn
 
 
 def test_closure():
@@ -57,8 +80,11 @@ def test_bad_paths():
     with pytest.raises(BadInput, match="at least two"):
         shape_error([[0.0, 0.0]], CIRCLE)
     with pytest.raises(BadInput, match=r"\(N, 2\)"):
-        classify_path(np.zeros((5, 3)))
-    assert classify_path(np.r_[CIRCLE, [[np.nan, np.nan]]]) == "circle"  # NaN rows dropped
+        shape_error(np.zeros((5, 3)), CIRCLE)
+    with pytest.raises(BadInput, match=r"\(N, 2\)"):
+        closure(np.zeros(5))
+    # NaN rows dropped
+    assert shape_error(np.r_[CIRCLE, [[np.nan, np.nan]]], CIRCLE) < 1e-9
 
 
 def test_loop_shape_error_frees_a_closed_figures_start_only():
@@ -95,7 +121,7 @@ def test_the_pen_up_move_between_strokes_is_not_drawn():
 def test_a_scripted_cross_is_compared_by_its_two_strokes():
     from robotlib.pipeline.config import ImitationConfig
     from robotlib.pipeline.demonstration import demonstration
-    from robotlib.pipeline.drawing import reference_drawing, resample_by_arc_length
+    from robotlib.pipeline.drawing import reference_drawing
 
     demo = demonstration(ImitationConfig(figure="cross"))
     uv, _ = reference_drawing(demo)
@@ -104,7 +130,7 @@ def test_a_scripted_cross_is_compared_by_its_two_strokes():
     assert not gaps[0] and not gaps[-1]
     # the gap has no length: resampled, no point lies between the strokes' ends
     ends = uv[np.flatnonzero(gaps)[[0, -1]] + [-1, 1]]
-    between = resample_by_arc_length(uv)
+    between = resample_by_arc_length(uv, 100)
     mid = 0.5 * (ends[0] + ends[1])
     assert np.min(np.linalg.norm(between - mid, axis=1)) > 0.2 * np.linalg.norm(ends[1] - ends[0])
 
@@ -112,12 +138,12 @@ def test_a_scripted_cross_is_compared_by_its_two_strokes():
 def test_strokes_are_matched_stroke_by_stroke():
     """Two crosses whose strokes differ in length by a few percent: no resampled point falls
     at one's first stroke's end and at the other's second stroke's start."""
-    from robotlib.pipeline.drawing import joined, resample_by_arc_length
+    from robotlib.pipeline.drawing import joined
 
     s = np.linspace(-0.1, 0.1, 30)
     first, second = np.c_[s, s], np.c_[s, -s][::-1]
     longer = np.r_[first, [[0.106, 0.106]]]  # the first stroke drawn on by 6 mm
     reference, ink = joined((first, second)), joined((longer, second))
     assert shape_error(reference, ink) < 0.05
-    a, b = resample_by_arc_length(reference), resample_by_arc_length(ink)
+    a, b = resample_by_arc_length(reference, 100), resample_by_arc_length(ink, 100)
     assert np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))) > 0.01  # one sample jumps strokes

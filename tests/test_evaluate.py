@@ -17,9 +17,10 @@ from robotlib.common.errors import BadInput
 from robotlib.evaluate import summary as summ
 from robotlib.evaluate.cells import run_cell
 from robotlib.evaluate.grid import Cell, Grid
-from robotlib.evaluate.labels import Figure, Labels, Recognised, known_label
+from robotlib.evaluate.labels import Labels, Recognised, known_label
 from robotlib.evaluate.results import COLUMNS, VOLATILE, read_csv, row
 from robotlib.evaluate.runner import evaluate
+from robotlib.gesture import FigureName
 from robotlib.pipeline.config import LEVELS
 
 
@@ -158,15 +159,15 @@ def test_motion_globs_in_natural_order(tmp_path):
 def test_labels_from_utd_names_and_a_csv(tmp_path):
     labels = Labels()
     a9 = labels.of_motion("/data/a9_s2_t3.trc")
-    assert a9 is not None and a9.action == "a9" and a9.figure == Figure("circle", "cw")
+    assert a9 is not None and a9.action == "a9" and a9.figure == FigureName("circle", "cw")
     assert a9.drawing_class == "circle"
     assert labels.of_motion("walk.bvh") is None
     csv = tmp_path / "labels.csv"
     csv.write_text("motion,action,figure\nwalk.bvh,my-swipe,line left\na9_s2_t3,a10,\n"
                    f"{tmp_path / 'x' / '..' / 'clip.trc'},a2,\n")
     labels = Labels.read(csv)
-    assert labels.of_motion(tmp_path / "clip.trc").figure == Figure("line", "right")
-    assert labels.of_motion("/x/walk.bvh").figure == Figure("line", "left")
+    assert labels.of_motion(tmp_path / "clip.trc").figure == FigureName("line", "right")
+    assert labels.of_motion("/x/walk.bvh").figure == FigureName("line", "left")
     assert labels.of_motion("/data/a9_s2_t3.trc").action == "a10"  # the CSV wins
     (tmp_path / "bad.csv").write_text("file,label\nx,y\n")
     with pytest.raises(BadInput, match="motion and action"):

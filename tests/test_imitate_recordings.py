@@ -9,7 +9,8 @@ from c3d_files import write_with_library
 from golden import assert_matches
 
 from robotlib.cli import main
-from robotlib.evaluate.labels import Figure, known_label, utd_action
+from robotlib.evaluate.labels import known_label, utd_action
+from robotlib.gesture import FigureName
 from robotlib.motion import read_trc
 from robotlib.pipeline.drawing import FORWARD_MODEL
 
@@ -238,4 +239,4 @@ def test_every_utd_clip_runs_end_to_end(tmp_path, clip):
     for side in ("demo", "robot"):
         got = m["drawing"][f"{side}_figure"]
         assert got is not None, side
-        assert expected.matches(Figure(got["kind"], got.get("direction"))), (side, got)
+        assert expected.matches(FigureName(got["kind"], got.get("direction"))), (side, got)

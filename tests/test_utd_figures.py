@@ -26,9 +26,9 @@ from pathlib import Path
 import pytest
 
 from robotlib.evaluate.grid import Grid
-from robotlib.evaluate.labels import Figure
 from robotlib.evaluate.results import read_csv
 from robotlib.evaluate.runner import evaluate
+from robotlib.gesture import FigureName
 from robotlib.gesture.evaluate import default_utd_folder
 
 UTD = default_utd_folder()
@@ -115,9 +115,9 @@ def test_one_clip_per_action_is_recognised_and_redrawn(tmp_path):
                          tmp_path / "figure")
     assert [r["status"] for r in rows] == ["ok"] * len(FAST_CLIPS)
     for r in rows:  # the kind, and the direction where the action has one (not a triangle's)
-        want = Figure.parse(EXPECTED[r["action"]])
+        want = FigureName.parse(EXPECTED[r["action"]])
         for side in ("demo", "robot"):
-            assert want.matches(Figure.parse(r[f"recognised_{side}"])), (r["cell"], side, r)
+            assert want.matches(FigureName.parse(r[f"recognised_{side}"])), (r["cell"], side, r)
         assert (r["correct_demo"], r["correct_robot"], r["robot_ink"]) == ("true",) * 3
     robot = _group(summary, "figure")["recognition"]["robot"]
     assert (robot["judged"], robot["correct"]) == (len(FAST_CLIPS), len(FAST_CLIPS))

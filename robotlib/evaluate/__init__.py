@@ -4,7 +4,7 @@
 - `grid`: the grid (recorded motions or scripted figures x level x perception x robot x inverse
   x backend x seed) as `Cell`s with stable ids;
 - `labels`: which action a recorded motion shows (a UTD-style name ``aN_sM_tK`` or a labels
-  CSV), the figure it should give (``actions.toml``), and the figure a run recognised;
+  CSV), the figure it should give (`robotlib.gesture.actions`), and the figure a run recognised;
 - `cells`: `run_cell`, one cell = one `robotlib.pipeline.job.imitate` run in the calling
   process (a Dask worker), never raising;
 - `results`: a cell's files written atomically under ``cells/<id>/``; the rows of

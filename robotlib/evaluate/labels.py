@@ -4,10 +4,10 @@ recognised (DESIGN.md §14, §16).
 - A recorded motion's action comes from a ``--labels`` CSV if it names the file, else from a
   UTD-MHAD-style file name ``a<action>_s<subject>_t<trial>`` (``a9_s1_t2.trc`` shows ``a9``); a
   scripted figure is its own action (``circle``).
-- The figure an action should give is data (``actions.toml``), in two vocabularies: the figure
-  level's (`Figure`: ``kind`` and an optional ``direction``, such as ``circle cw``) and the
-  older class of ``drawing.demo_class`` / ``drawing.robot_class`` (``hline``, ``vline``,
-  ``circle``, ``other``).
+- The figure an action should give is the table of actions (`robotlib.gesture.actions`), in
+  two vocabularies: the figure level's (`FigureName`: ``kind`` and an optional ``direction``,
+  such as ``circle cw``) and the older class of ``drawing.demo_class`` /
+  ``drawing.robot_class`` (``hline``, ``vline``, ``circle``, ``other``).
 - What a run recognised is read from its metrics.json ``drawing`` section: ``demo_figure`` /
   ``robot_figure`` (``{"kind", "direction", ...}``) where present, else ``demo_class`` /
   ``robot_class``; it is judged in the same vocabulary.
@@ -16,54 +16,24 @@ recognised (DESIGN.md §14, §16).
 'a10'
 >>> utd_action("walk.bvh") is None
 True
->>> Figure.parse("circle cw").matches(Figure("circle", "cw")), Figure("line").label
-(True, 'line')
 """
 
 from __future__ import annotations
 
 import csv
 import re
-import tomllib
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 from typing import Any
 
 from robotlib.common.errors import BadInput
+from robotlib.gesture.actions import action_table
+from robotlib.gesture.records import FigureName
 from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
 
-ACTIONS_FILE = Path(__file__).with_name("actions.toml")
 UTD_NAME = re.compile(r"^(a\d+)_s\d+_t\d+$")
 SIDES = ("demo", "robot")  # the demonstrator's drawing and the robot's, as metrics.json names them
-
-
-@dataclass(frozen=True)
-class Figure:
-    """A figure as the figure level names it: ``kind`` (line, circle, triangle, square, cross,
-    wave, other) and, where it has one, ``direction`` (left, up-left, cw, ...)."""
-
-    kind: str
-    direction: str | None = None
-
-    @classmethod
-    def parse(cls, text: str) -> Figure:
-        """``"kind"`` or ``"kind direction"``."""
-        parts = text.split()
-        if not 1 <= len(parts) <= 2:
-            raise BadInput(f"a figure is 'kind' or 'kind direction', got {text!r}")
-        return cls(parts[0], parts[1] if len(parts) == 2 else None)
-
-    @property
-    def label(self) -> str:
-        return self.kind if self.direction is None else f"{self.kind} {self.direction}"
-
-    def matches(self, recognised: Figure) -> bool:
-        """The recognised figure is this one: the same kind, and the same direction if this one
-        has a direction."""
-        return recognised.kind == self.kind and (
-            self.direction is None or recognised.direction == self.direction)
 
 
 @dataclass(frozen=True)
@@ -72,7 +42,7 @@ class Label:
 
     action: str
     name: str | None = None
-    figure: Figure | None = None
+    figure: FigureName | None = None
     drawing_class: str | None = None  # in the vocabulary of drawing.demo_class/robot_class
 
     @property
@@ -81,22 +51,12 @@ class Label:
         return self.figure is not None or self.drawing_class is not None
 
 
-@cache
-def _table() -> dict[str, dict[str, Any]]:
-    with ACTIONS_FILE.open("rb") as f:
-        data = tomllib.load(f)
-    return {name: entry for section in ("utd", "figures") for name, entry in
-            data.get(section, {}).items()}
-
-
 def known_label(action: str) -> Label:
-    """An action with what ``actions.toml`` says of it (only its name if it says nothing)."""
-    entry = _table().get(action)
+    """An action with what the table of actions says of it (only its name if it says nothing)."""
+    entry = action_table().get(action)
     if entry is None:
         return Label(action)
-    figure = entry.get("figure")
-    return Label(action, entry.get("name"), Figure.parse(figure) if figure else None,
-                 entry.get("class"))
+    return Label(action, entry.name, entry.figure, entry.drawing_class)
 
 
 def utd_action(path: str | Path) -> str | None:
@@ -116,7 +76,7 @@ class Labels:
         """A CSV with a header: ``motion`` (a file's name, stem, or path from the current
         folder) and ``action``; optional
         ``figure`` (``kind`` or ``kind direction``) and ``class`` (hline, vline, circle, other),
-        which default to what ``actions.toml`` says of the action."""
+        which default to what the table of actions says of the action."""
         try:
             with Path(path).open(newline="") as f:
                 reader = csv.DictReader(f)
@@ -134,7 +94,7 @@ class Labels:
                     figure = (row.get("figure") or "").strip()
                     drawing_class = (row.get("class") or "").strip()
                     label = Label(action, known.name,
-                                  Figure.parse(figure) if figure else known.figure,
+                                  FigureName.parse(figure) if figure else known.figure,
                                   drawing_class or known.drawing_class)
                     rows[motion] = label
                     if "/" in motion:  # a path, as --motions takes them (from here)
@@ -163,7 +123,7 @@ def of_cell(source: str, demo: str, labels: Labels) -> Label | None:
         return labels.of_motion(demo)
     known = known_label(demo)
     kind, direction, _ = figure_truth(FigureSpec(kind=demo))
-    return Label(demo, known.name or f"scripted {demo}", Figure(kind, direction),
+    return Label(demo, known.name or f"scripted {demo}", FigureName(kind, direction),
                  known.drawing_class)
 
 
@@ -172,17 +132,13 @@ class Recognised:
     """What a run recognised on one side (the demonstrator's drawing or the robot's)."""
 
     label: str | None  # as shown in tables: a figure's "kind direction", or a class
-    figure: Figure | None  # the figure level's, where metrics.json has it
+    figure: FigureName | None  # the figure level's, where metrics.json has it
     drawing_class: str | None
     nothing: bool = False  # the robot drew nothing (``drawing.no_drawing_reason``): wrong
 
     @classmethod
     def of(cls, drawing: dict[str, Any], side: str) -> Recognised:
-        fig = drawing.get(f"{side}_figure")
-        figure = None
-        if isinstance(fig, dict) and isinstance(fig.get("kind"), str):
-            direction = fig.get("direction")
-            figure = Figure(fig["kind"], direction if isinstance(direction, str) else None)
+        figure = FigureName.of(drawing.get(f"{side}_figure"))
         cls_ = drawing.get(f"{side}_class")
         drawing_class = cls_ if isinstance(cls_, str) else None
         if side == "robot" and drawing.get("no_drawing_reason") is not None:

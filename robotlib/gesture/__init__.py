@@ -19,6 +19,7 @@ from robotlib.gesture.plane import DrawingPlane, fit_plane, frontal_plane, plane
 from robotlib.gesture.read import hand_path, pen_down_strokes, read_gesture
 from robotlib.gesture.recognise import recognise_path, recognise_strokes
 from robotlib.gesture.records import (
+    DRAWING_CLASSES,
     KINDS,
     LINE_DIRECTIONS,
     TURN_DIRECTIONS,
@@ -26,6 +27,7 @@ from robotlib.gesture.records import (
     DrawingPart,
     EllipseFit,
     Figure,
+    FigureName,
     FreeFit,
     Geometry,
     GestureReading,
@@ -37,6 +39,7 @@ from robotlib.gesture.retarget import Placement, Region, place_in_region
 from robotlib.gesture.segment import find_drawing
 
 __all__ = [
+    "DRAWING_CLASSES",
     "KINDS",
     "LINE_DIRECTIONS",
     "TURN_DIRECTIONS",
@@ -45,6 +48,7 @@ __all__ = [
     "DrawingPlane",
     "EllipseFit",
     "Figure",
+    "FigureName",
     "FreeFit",
     "Geometry",
     "GestureReading",

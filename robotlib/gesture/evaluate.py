@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.common.errors import BadInput
+from robotlib.gesture.actions import action_table
 from robotlib.gesture.read import hand_path, read_gesture
 from robotlib.gesture.recognise import recognise_path
 from robotlib.gesture.records import Figure, GestureReading
@@ -38,17 +39,11 @@ from robotlib.motion import (
 )
 from robotlib.motion.figures import FIGURES, figure_frames, figure_path, figure_truth
 
-# UTD-MHAD actions performed with the right arm, and the figure each one draws (DESIGN.md §14).
-# Triangles are drawn in either sense, so only their kind (and 3 corners) is expected.
+# UTD-MHAD actions that draw a figure (the table of actions, DESIGN.md §14): action -> (kind,
+# direction, name). Triangles are drawn in either sense, so only their kind is expected.
 UTD_ACTIONS: dict[str, tuple[str, str | None, str]] = {
-    "a1": ("line", "left", "swipe left"),
-    "a2": ("line", "right", "swipe right"),
-    "a3": ("wave", None, "wave"),
-    "a8": ("cross", None, "draw X"),
-    "a9": ("circle", "cw", "draw circle clockwise"),
-    "a10": ("circle", "ccw", "draw circle counter-clockwise"),
-    "a11": ("triangle", None, "draw triangle"),
-}
+    action: (row.figure.kind, row.figure.direction, row.name or action)
+    for action, row in action_table("utd").items() if row.figure is not None}
 # the demonstrator puppet's segments (DESIGN.md §5), to make a hand path
 UPPER_ARM_M, FOREARM_M = DEMONSTRATOR_SEGMENTS_M
 
@@ -238,7 +233,7 @@ def format_clips(rows: Sequence[ClipResult]) -> str:
                      f"{f'{r.first}-{r.last}':>9s} {r.n_frames:6d}  {'yes' if r.correct else 'NO'}")
     lines.append("")
     for action, (ok, n) in summarise(rows).items():
-        lines.append(f"{action:4s} {UTD_ACTIONS[action][2]:31s} {ok}/{n} = {ok / n:.0%}")
+        lines.append(f"{action:4s} {UTD_ACTIONS[action][2]:42s} {ok}/{n} = {ok / n:.0%}")
     return "\n".join(lines)
 
 
@@ -258,7 +253,7 @@ def format_phase_sweep(rows: Sequence[PhaseSweep]) -> str:
         group = [s for s in rows if s.action == action]
         right = sum(s.n_correct for s in group)
         always = sum(s.n_correct == n for s in group)
-        lines.append(f"{action:4s} {UTD_ACTIONS[action][2]:31s} readings {right}/{n * len(group)}"
+        lines.append(f"{action:4s} {UTD_ACTIONS[action][2]:42s} readings {right}/{n * len(group)}"
                      f" = {right / (n * len(group)):.0%}, clips right at every phase "
                      f"{always}/{len(group)}")
     return "\n".join(lines)

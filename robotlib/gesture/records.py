@@ -1,4 +1,5 @@
-"""The records of the goal-level imitation steps: fitted figures and the drawing part of a gesture.
+"""The records of the goal-level imitation steps: fitted figures, the drawing part of a gesture,
+and a figure's name (`FigureName`: kind and direction, and the older hline/vline/circle class).
 
 All are frozen and plain. Board coordinates (u, v) are metres on the drawing plane, u to the
 demonstrator's right and v up, as the demonstrator sees the figure (the robot, watching from
@@ -7,11 +8,13 @@ behind, sees the same); frames are indices into the hand path the step was given
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.plane import DrawingPlane
 
 KINDS: tuple[str, ...] = ("line", "circle", "triangle", "square", "cross", "wave", "other")
@@ -19,6 +22,10 @@ LINE_DIRECTIONS: tuple[str, ...] = (
     "right", "up-right", "up", "up-left", "left", "down-left", "down", "down-right",
 )  # 45° sectors counter-clockwise from "right", each centred on its direction
 TURN_DIRECTIONS: tuple[str, ...] = ("cw", "ccw")  # as the demonstrator sees the figure
+#: The classes of ``drawing.demo_class`` / ``robot_class`` in metrics.json, derived from a
+#: recognised figure: a line within its 45° sector of horizontal or vertical, a circle, other.
+DRAWING_CLASSES: tuple[str, ...] = ("hline", "vline", "circle", "other")
+_LINE_CLASS = {"right": "hline", "left": "hline", "up": "vline", "down": "vline"}
 
 
 def _frozen(a: ArrayLike, shape_tail: tuple[int, ...]) -> NDArray[np.float64]:
@@ -115,6 +122,56 @@ class FreeFit:
 Geometry = LineFit | EllipseFit | PolygonFit | CrossFit | WaveFit | FreeFit
 
 
+@dataclass(frozen=True)
+class FigureName:
+    """What a figure is called: ``kind`` (one of `KINDS`) and, where it has one, ``direction``
+    (left, up-left, cw, ...); what a label expects and what a run's metrics.json says it read.
+
+    >>> FigureName.parse("circle cw").matches(FigureName("circle", "cw"))
+    True
+    >>> FigureName("line", "up").drawing_class, FigureName("line").label
+    ('vline', 'line')
+    """
+
+    kind: str
+    direction: str | None = None
+
+    @classmethod
+    def parse(cls, text: str) -> FigureName:
+        """``"kind"`` or ``"kind direction"``."""
+        parts = text.split()
+        if not 1 <= len(parts) <= 2:
+            raise BadInput(f"a figure is 'kind' or 'kind direction', got {text!r}")
+        return cls(parts[0], parts[1] if len(parts) == 2 else None)
+
+    @classmethod
+    def of(cls, figure: Mapping[str, object] | None) -> FigureName | None:
+        """The name of a figure in its metrics.json form (`Figure.as_dict`), or None."""
+        if not isinstance(figure, Mapping) or not isinstance(figure.get("kind"), str):
+            return None
+        direction = figure.get("direction")
+        return cls(str(figure["kind"]), direction if isinstance(direction, str) else None)
+
+    @property
+    def label(self) -> str:
+        return self.kind if self.direction is None else f"{self.kind} {self.direction}"
+
+    @property
+    def drawing_class(self) -> str:
+        """One of `DRAWING_CLASSES`: a line drawn right or left is ``hline``, up or down
+        ``vline`` (a diagonal one, or one without a direction, ``other``); a circle ``circle``;
+        every other figure ``other``."""
+        if self.kind == "line":
+            return _LINE_CLASS.get(self.direction or "", "other")
+        return "circle" if self.kind == "circle" else "other"
+
+    def matches(self, recognised: FigureName) -> bool:
+        """The recognised figure is this one: the same kind, and the same direction if this one
+        has a direction."""
+        return recognised.kind == self.kind and (
+            self.direction is None or recognised.direction == self.direction)
+
+
 @dataclass(frozen=True, eq=False)
 class Figure:
     """A recognised figure (DESIGN.md §8 ``drawing.demo_figure`` / ``robot_figure``).
@@ -145,6 +202,10 @@ class Figure:
     geometry: Geometry
     explained: float
     cost_m: float
+
+    @property
+    def name(self) -> FigureName:
+        return FigureName(self.kind, self.direction)
 
     def as_dict(self) -> dict[str, object]:
         """The metrics.json form (DESIGN.md §8): kind, direction, corners, segment, size."""

@@ -1,36 +1,14 @@
 """Step 10 of DESIGN.md §3: the drawn figures, compared (DESIGN.md §8).
 
-Requires: the demonstrator's wrist path (the demonstration frames) and the robot's pen path.
-Provides: a `Drawing`: both drawings on their boards (the robot's is its ink: the pen's
-pen-down contacts with its board, DESIGN.md §15), the shape error, each one's class and
-closure, and how the pen pressed.
+Requires: the demonstrated drawing and the robot's pen path (its ink on a backend that draws).
+Provides: a `Drawing`: both drawings on their boards, the shape error (`shape_error`: 100
+points by arc length a side, centred, unit RMS radius, no rotation removed, either traversal),
+the closure, both read as figures by `robotlib.gesture`'s recogniser (the hline/vline/circle
+class is derived from those figures), and how the pen pressed.
 
-Both boards are vertical planes facing their drawer (normal along x of the drawer's frame), so a
-hand path is projected on its board by keeping (y, z). On the board the coordinates are
-(u, v) = (-y, z): u to the drawer's right, v up, as the drawer sees it.
-
-- `shape_error`: resample both paths by arc length to 100 points, centre each and scale it to
-  unit RMS radius (rotation is not removed: a horizontal line must stay horizontal), then take
-  the RMS point distance. 0 means the same shape. A path traced the other way round has the
-  same shape, so the smaller of the two traversal directions counts. Only pen-down strokes are
-  drawings: a NaN row separates two strokes, and the pen-up move between them has no length
-  (a cross's ink is its two strokes, and so is the demonstrated cross, without the hand's move
-  through the air between them). `loop_shape_error`, beside it, frees the start of a closed
-  drawing.
-- `classify_path`: ``hline``, ``vline``, ``circle`` or ``other`` from the principal axes, the
-  closure and the spread of the radius.
-- `closure`: the start-end gap over the figure's size (its bounding-box diagonal).
-
-No contact, no drawing: on a backend that draws with a pen (`BackendSpec.can_draw`) the robot's
-drawing is its ink and nothing else. A run whose pen left no ink (it never touched the board,
-or never pressed hard enough to ink, or there was no board) has drawn nothing: no class, no
-figure, no shape error, and ``no_drawing_reason`` says why. Only a backend without contact
-(the kinematic one) draws its pen's forward-model path instead, named so in ``source``.
-
-What the robot's drawing is compared with (`reference_drawing`): a script's drawing frames, or
-for a recording the drawing part read from its true hand path (`robotlib.gesture`). Both
-drawings are also read as figures by the same recogniser (`ink_figure` for the robot's ink),
-and a scripted figure's truth is at hand (`true_figure`).
+A board point is (u, v) = (-y, z) of the drawer's frame (`board_uv`): u right, v up. NaN rows
+separate pen-down strokes; a pen-up move has no length. No ink, no drawing: a run whose pen
+left none has no class, figure or shape error, and ``no_drawing_reason`` says why.
 """
 
 from __future__ import annotations
@@ -40,21 +18,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.arc_length import resample_by_arc_length
 from robotlib.backends.world import BoardPose, PenTrace, runs
 from robotlib.common.errors import BadInput
-from robotlib.gesture import pen_down_strokes, read_gesture, recognise_strokes
+from robotlib.gesture import FigureName, pen_down_strokes, read_gesture, recognise_strokes
 from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration
 
-RESAMPLE_POINTS = 100
-LINE_MAX_ASPECT = 0.25  # minor/major principal spread at most this: a line
-LINE_MAX_TILT_DEG = 30.0  # a line within this of horizontal or vertical
-CIRCLE_MIN_ASPECT = 0.5  # a circle's two spreads are comparable
-CIRCLE_MAX_CLOSURE = 0.3  # and it ends near where it started
-CIRCLE_MAX_RADIUS_CV = 0.35  # and its radius varies little about the centre
-CIRCLE_MIN_TURN_DEG = 270.0  # and it goes most of the way round
+RESAMPLE_POINTS = 100  # DESIGN.md §8: the shape error compares 100 points a side
+CLOSED_MAX_CLOSURE = 0.3  # a drawing that ends this near its start (`closure`) is closed
 
 
 def board_uv(points_m: ArrayLike) -> NDArray[np.float64]:
@@ -63,29 +37,18 @@ def board_uv(points_m: ArrayLike) -> NDArray[np.float64]:
     return np.stack([-p[:, 1], p[:, 2]], axis=-1)
 
 
-def _clean(path: ArrayLike, what: str) -> NDArray[np.float64]:
+def _check(path: ArrayLike, what: str) -> NDArray[np.float64]:
+    """A board path (N, 2) with at least two finite rows (NaN rows separate strokes)."""
     p = np.asarray(path, dtype=float)
     if p.ndim != 2 or p.shape[1] != 2:
         raise BadInput(f"{what}: a board path is (N, 2), got {p.shape}")
-    p = p[np.all(np.isfinite(p), axis=1)]
-    if len(p) < 2:
+    if np.count_nonzero(np.all(np.isfinite(p), axis=1)) < 2:
         raise BadInput(f"{what}: a board path needs at least two finite points")
     return p
 
 
-def resample_by_arc_length(path: ArrayLike, n: int = RESAMPLE_POINTS) -> NDArray[np.float64]:
-    """A path (N, 2) resampled to n points equally spaced along its length. NaN rows separate
-    pen-down strokes: the pen-up move between two strokes has no length (it is not drawn)."""
-    raw = np.asarray(path, dtype=float)
-    p = _clean(raw, "resample")  # the finite rows
-    kept = np.flatnonzero(np.all(np.isfinite(raw), axis=1))
-    seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-    seg[np.diff(kept) > 1] = 0.0  # a step across NaN rows: the pen is up
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    if s[-1] == 0:
-        return np.repeat(p[:1], n, axis=0)
-    t = np.linspace(0.0, s[-1], n)
-    return np.stack([np.interp(t, s, p[:, 0]), np.interp(t, s, p[:, 1])], axis=-1)
+def _resampled(path: ArrayLike, n: int) -> NDArray[np.float64]:
+    return resample_by_arc_length(_check(path, "resample"), n)
 
 
 def joined(strokes: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
@@ -97,7 +60,7 @@ def joined(strokes: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
 
 def normalise(path: ArrayLike) -> NDArray[np.float64]:
     """Centred and scaled to unit RMS radius (no rotation)."""
-    return _unit(resample_by_arc_length(path))
+    return _unit(_resampled(path, RESAMPLE_POINTS))
 
 
 def _unit(p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -127,19 +90,19 @@ def resampled_pair(path_a: ArrayLike, path_b: ArrayLike, n: int = RESAMPLE_POINT
     a, b = np.asarray(path_a, dtype=float), np.asarray(path_b, dtype=float)
     sa, sb = _strokes_of(a), _strokes_of(b)
     if not (len(sa) == len(sb) > 1):
-        return resample_by_arc_length(a, n), resample_by_arc_length(b, n)
+        return _resampled(a, n), _resampled(b, n)
     la = np.array([path_length(s) for s in sa])
     lb = np.array([path_length(s) for s in sb])
     if la.sum() == 0 or lb.sum() == 0:
-        return resample_by_arc_length(a, n), resample_by_arc_length(b, n)
+        return _resampled(a, n), _resampled(b, n)
     share = 0.5 * (la / la.sum() + lb / lb.sum()) * n
     counts = np.maximum(np.floor(share).astype(int), 1)
     for k in np.argsort(counts - share)[:max(n - int(counts.sum()), 0)]:
         counts[k] += 1  # the largest remainders get the points left
-    pick = [(resample_by_arc_length(x, c), resample_by_arc_length(y, c))
+    pick = [(_resampled(x, c), _resampled(y, c))
             for x, y, c in zip(sa, sb, counts, strict=True) if len(x) >= 2 and len(y) >= 2]
     if not pick:
-        return resample_by_arc_length(a, n), resample_by_arc_length(b, n)
+        return _resampled(a, n), _resampled(b, n)
     return np.concatenate([x for x, _ in pick]), np.concatenate([y for _, y in pick])
 
 
@@ -155,11 +118,11 @@ def shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float:
 
 def loop_shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float | None:
     """`shape_error` with the start of a closed drawing free: for a closed ``path_a`` (closure
-    at most `CIRCLE_MAX_CLOSURE`) the least over every start point of ``path_b``, taken round
+    at most `CLOSED_MAX_CLOSURE`) the least over every start point of ``path_b``, taken round
     it either way; None for an open ``path_a``. Beside `shape_error`, which counts a closed
     figure begun elsewhere as a different shape, it tells a mis-cut start from a mis-drawn
     shape (not DESIGN.md §8's metric: a diagnostic)."""
-    if closure(path_a) > CIRCLE_MAX_CLOSURE:
+    if closure(path_a) > CLOSED_MAX_CLOSURE:
         return None
     a, b = normalise(path_a), normalise(path_b)
     best = np.inf
@@ -171,36 +134,10 @@ def loop_shape_error(path_a: ArrayLike, path_b: ArrayLike) -> float | None:
 
 def closure(path: ArrayLike) -> float:
     """Start-end gap divided by the figure's size (its bounding-box diagonal)."""
-    p = _clean(path, "closure")
+    p = _check(path, "closure")
+    p = p[np.all(np.isfinite(p), axis=1)]
     size = float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
     return float(np.linalg.norm(p[-1] - p[0]) / size) if size > 0 else 0.0
-
-
-def classify_path(path: ArrayLike) -> str:
-    """``hline``, ``vline``, ``circle`` or ``other``."""
-    p = resample_by_arc_length(path)
-    c = p - p.mean(axis=0)
-    evals, evecs = np.linalg.eigh(np.cov(c.T))
-    major, minor = np.sqrt(np.maximum(evals[::-1], 0.0))
-    if major == 0:
-        return "other"
-    aspect = minor / major
-    if aspect <= LINE_MAX_ASPECT:
-        axis = evecs[:, 1]
-        tilt = np.degrees(np.arctan2(abs(axis[1]), abs(axis[0])))
-        if tilt <= LINE_MAX_TILT_DEG:
-            return "hline"
-        if tilt >= 90.0 - LINE_MAX_TILT_DEG:
-            return "vline"
-        return "other"
-    radius = np.linalg.norm(c, axis=1)
-    angle = np.unwrap(np.arctan2(c[:, 1], c[:, 0]))
-    turn = abs(np.degrees(angle[-1] - angle[0]))
-    if (aspect >= CIRCLE_MIN_ASPECT and closure(p) <= CIRCLE_MAX_CLOSURE
-            and radius.std() / radius.mean() <= CIRCLE_MAX_RADIUS_CV
-            and turn >= CIRCLE_MIN_TURN_DEG):
-        return "circle"
-    return "other"
 
 
 INK = "ink"
@@ -231,8 +168,6 @@ class Drawing:
     planned_uv: NDArray[np.float64]  # (M, 2) where the targets put the pen on the board
     source: str  # INK or FORWARD_MODEL
     shape_error: float | None
-    demo_class: str | None
-    robot_class: str | None  # None: the robot drew nothing (``no_drawing_reason``)
     closure: float | None
     demo_closure: float | None
     inked_fraction: float | None
@@ -254,6 +189,21 @@ class Drawing:
     # `loop_shape_error`: a closed demonstrated drawing's shape error with its start free
     loop_shape_error: float | None = None
     no_drawing_reason: str | None = None  # why the robot drew nothing (None: it drew)
+
+    @property
+    def demo_class(self) -> str | None:
+        """The demonstrated figure's class (`FigureName.drawing_class`); None: none was read."""
+        name = FigureName.of(self.demo_figure)
+        return None if name is None else name.drawing_class
+
+    @property
+    def robot_class(self) -> str | None:
+        """The robot's figure's class; ``other`` for ink too small to read, None when the
+        robot drew nothing (``no_drawing_reason``)."""
+        if self.no_drawing_reason is not None:
+            return None
+        name = FigureName.of(self.robot_figure)
+        return "other" if name is None else name.drawing_class
 
 
 def path_length(uv: NDArray[np.float64]) -> float:
@@ -332,17 +282,16 @@ def compare(demo_uv: NDArray[np.float64] | None, robot_uv: NDArray[np.float64],
     inked = None if pen is None else pen.inked_fraction
     if len(robot_uv) < 2:
         reason = no_drawing_reason or "the robot's drawing has fewer than two points"
-        return Drawing(demo_uv, robot_uv, strokes, planned, source, None,
-                       None if demo_uv is None else classify_path(demo_uv), None, None,
+        return Drawing(demo_uv, robot_uv, strokes, planned, source, None, None,
                        None if demo_uv is None else closure(demo_uv), inked, pen,
                        no_drawing_reason=reason)
+    figure = ink_figure(strokes or (robot_uv,))
     if demo_uv is None:
-        return Drawing(None, robot_uv, strokes, planned, source, None, None,
-                       classify_path(robot_uv), closure(robot_uv), None, inked, pen)
+        return Drawing(None, robot_uv, strokes, planned, source, None, closure(robot_uv), None,
+                       inked, pen, robot_figure=figure)
     drawn = drawn_path(strokes, robot_uv)
     return Drawing(demo_uv, robot_uv, strokes, planned, source, shape_error(demo_uv, drawn),
-                   classify_path(demo_uv), classify_path(robot_uv), closure(robot_uv),
-                   closure(demo_uv), inked, pen,
+                   closure(robot_uv), closure(demo_uv), inked, pen, robot_figure=figure,
                    loop_shape_error=loop_shape_error(demo_uv, drawn))
 
 

@@ -47,7 +47,6 @@ from robotlib.pipeline.drawing import (
     Drawing,
     compare,
     drawn_path,
-    ink_figure,
     joined,
     no_ink_reason,
     reference_drawing,
@@ -307,7 +306,6 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
-                   robot_figure=ink_figure(strokes),
                    perceived_shape_error=shape_error_or_none(
                        demo_uv, None if reading is None else joined(pen_down_strokes(reading))),
                    plan_shape_error=shape_error_or_none(planned, drawn_path(strokes, path)),

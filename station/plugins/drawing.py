@@ -20,8 +20,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from robotlib.common.errors import BadInput
+from robotlib.gesture import recognise_path
 from robotlib.log import topics
-from robotlib.pipeline.drawing import board_uv, classify_path, shape_error
+from robotlib.pipeline.drawing import board_uv, shape_error
 from station import draw
 from station.plugins import Plugin, View
 from station.protocol import Message
@@ -120,7 +121,7 @@ class Drawing(Plugin):
             kind = "-"
             if len(uv) >= 3:
                 try:
-                    kind = classify_path(uv)
+                    kind = recognise_path(uv).name.drawing_class
                 except BadInput:
                     kind = "degenerate"
             lines.append(f"{label}: {len(uv)} points, class {kind}" if len(uv)
