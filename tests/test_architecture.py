@@ -229,3 +229,58 @@ def test_topics_are_named_only_in_the_topic_table():
                  for p in sources(pkg) if p != table
                  for line, value in string_literals(p) if value in names]
     assert offenders == []
+
+
+#: "One of each": a function or class of one of these names is defined in the one module given
+#: and nowhere else in the project (one recogniser, one resampling, one `Figure`, ...). To keep
+#: another thing single, add its name and its module here.
+ONE_OF_EACH: dict[str, str] = {
+    "recognise_path": "robotlib/gesture/recognise.py",
+    "recognise_strokes": "robotlib/gesture/recognise.py",
+    "Figure": "robotlib/gesture/records.py",
+    "FigureName": "robotlib/gesture/records.py",
+    "action_table": "robotlib/gesture/actions.py",
+    "resample_by_arc_length": "robotlib/arc_length.py",
+    "cumulative_arc_length": "robotlib/arc_length.py",
+}
+
+
+def definitions(source: str) -> Iterator[tuple[str, int]]:
+    """The name and line of every function and class a module's source defines (nested too)."""
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            yield node.name, node.lineno
+
+
+def second_definitions(files: dict[str, str], one_of_each: dict[str, str]) -> list[str]:
+    """``file:line name`` of each definition of a listed name outside its one module
+    (``files``: path relative to the root -> source)."""
+    return [f"{path}:{line} {name} (the one is in {one_of_each[name]})"
+            for path, source in sorted(files.items())
+            for name, line in definitions(source)
+            if name in one_of_each and path != one_of_each[name]]
+
+
+def project_sources() -> dict[str, str]:
+    return {p.relative_to(ROOT).as_posix(): p.read_text() for pkg in PACKAGES
+            for p in sources(pkg)}
+
+
+def test_one_of_each():
+    files = project_sources()
+    assert second_definitions(files, ONE_OF_EACH) == []
+    # and the one module does define it (a renamed or moved one must be listed again)
+    missing = [f"{name} in {path}" for name, path in ONE_OF_EACH.items()
+               if name not in {n for n, _ in definitions(files.get(path, ""))}]
+    assert missing == []
+
+
+def test_the_one_of_each_check_finds_a_second_definition():
+    files = project_sources()
+    files["robotlib/pipeline/made_up.py"] = (
+        "import numpy as np\n\n\nclass Figure:\n    pass\n\n\n"
+        "def helper():\n    def resample_by_arc_length(p, n):\n        return p\n")
+    assert second_definitions(files, ONE_OF_EACH) == [
+        "robotlib/pipeline/made_up.py:4 Figure (the one is in robotlib/gesture/records.py)",
+        "robotlib/pipeline/made_up.py:9 resample_by_arc_length (the one is in "
+        "robotlib/arc_length.py)"]

@@ -14,38 +14,31 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from robotlib.gesture.records import (
-    CrossFit,
-    EllipseFit,
-    FreeFit,
-    Geometry,
-    LineFit,
-    PolygonFit,
-    WaveFit,
-)
+from robotlib.gesture import records
+from robotlib.gesture.records import EllipseFit
 
 CIRCLE_POINTS = 73  # an ellipse is drawn as 72 chords (5° each), closed
 
 
-def clean_strokes(geometry: Geometry) -> tuple[NDArray[np.float64], ...]:
+def clean_strokes(geometry: records.Geometry) -> tuple[NDArray[np.float64], ...]:
     """The pen-down strokes (each (K, 2), board metres, in drawing order) of a fitted figure.
 
     >>> from robotlib.gesture.records import PolygonFit
     >>> clean_strokes(PolygonFit(np.array([[0.0, 1.0], [-1.0, 0.0], [1.0, 0.0]])))[0].tolist()
     [[0.0, 1.0], [-1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
     """
-    if isinstance(geometry, LineFit):
+    if isinstance(geometry, records.LineFit):
         return (np.stack([geometry.start_m, geometry.end_m]),)
-    if isinstance(geometry, EllipseFit):
+    if isinstance(geometry, records.EllipseFit):
         return (ellipse_points(geometry),)
-    if isinstance(geometry, PolygonFit):
+    if isinstance(geometry, records.PolygonFit):
         v = geometry.vertices_m
         return (np.concatenate([v, v[:1]]),)
-    if isinstance(geometry, CrossFit):
+    if isinstance(geometry, records.CrossFit):
         return crossing_at_middles(geometry.first_m, geometry.second_m)
-    if isinstance(geometry, WaveFit):
+    if isinstance(geometry, records.WaveFit):
         return (np.array(geometry.turns_m),)
-    if isinstance(geometry, FreeFit):
+    if isinstance(geometry, records.FreeFit):
         return (np.array(geometry.path_m),)
     raise TypeError(f"not a figure geometry: {type(geometry).__name__}")
 

@@ -123,6 +123,15 @@ def frontal_plane(origin_m: ArrayLike) -> DrawingPlane:
     return plane_with_normal(FORWARD, origin_m)
 
 
+def per_point(values: ArrayLike | None, n: int, fill: float, what: str) -> NDArray[np.float64]:
+    """(n,) values, one a point (``fill`` for each when None); `BadInput` naming ``what`` for
+    any other shape."""
+    v = np.full(n, fill) if values is None else np.asarray(values, dtype=float)
+    if v.shape != (n,):
+        raise BadInput(f"{what} must be ({n},), got {v.shape}")
+    return v
+
+
 def fit_plane(points_m: ArrayLike, weights: ArrayLike | None = None,
               depth_tolerance_m: float | None = None) -> DrawingPlane:
     """Fit the drawing plane to points (N, 3) of a hand path (body frame, metres).
@@ -153,9 +162,7 @@ def fit_plane(points_m: ArrayLike, weights: ArrayLike | None = None,
     p = np.asarray(points_m, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
         raise BadInput(f"plane fit: points must be (N, 3), got shape {p.shape}")
-    w = np.ones(len(p)) if weights is None else np.asarray(weights, dtype=float)
-    if w.shape != (len(p),):
-        raise BadInput(f"plane fit: weights must be ({len(p)},), got {w.shape}")
+    w = per_point(weights, len(p), 1.0, "plane fit: weights")
     ok = np.all(np.isfinite(p), axis=1) & np.isfinite(w) & (w >= 0)
     p, w = p[ok], w[ok]
     if len(p) < 2 or w.sum() <= 0:

@@ -22,6 +22,7 @@ from robotlib.gesture import models
 from robotlib.gesture.clean import clean_strokes, strokes_size
 from robotlib.gesture.models import Hypothesis
 from robotlib.gesture.pieces import PathMeasure, piece_tables
+from robotlib.gesture.plane import per_point
 from robotlib.gesture.records import KINDS, Figure, FreeFit
 
 MIN_POINTS = 3  # a drawing needs at least this many distinct points
@@ -76,9 +77,7 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
     q = np.asarray(path_uv_m, dtype=float)
     if q.ndim != 2 or q.shape[1] != 2:
         raise BadInput(f"recognise: a drawing is (N, 2) board points, got shape {q.shape}")
-    d = np.zeros(len(q)) if depth_m is None else np.asarray(depth_m, dtype=float)
-    if d.shape != (len(q),):
-        raise BadInput(f"recognise: depth must be ({len(q)},), got {d.shape}")
+    d = per_point(depth_m, len(q), 0.0, "recognise: depth")
     n_in = len(q)
     ok = np.all(np.isfinite(q), axis=1) & np.isfinite(d)
     q, d = q[ok], d[ok]

@@ -170,11 +170,11 @@ class Metrics:
     drawing: Drawing
     inverse: InverseErrors
     timing: Timing
-    tracking: TrackingErrors | None = None
-    board: BoardPose | None = None
-    log_recovery: Recovery | None = None
-    replayed_from: str | None = None
-    collisions: CollisionTrace | None = None
+    tracking: TrackingErrors | None = None  # how the executor followed its targets
+    board: BoardPose | None = None  # the robot's board
+    log_recovery: Recovery | None = None  # a damaged log read: what was recovered
+    replayed_from: str | None = None  # a replay: the log it read
+    collisions: CollisionTrace | None = None  # the arm's contacts (None: no contact backend)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:

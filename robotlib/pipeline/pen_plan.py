@@ -41,14 +41,13 @@ CLEARANCE_M = 0.01
 
 @dataclass(frozen=True, eq=False)
 class PenPlan:
-    """The pen's targets: board point (M, 2), height off the board (M,), the stroke each traces
-    (-1: moving with the pen up), their joints (M, 4), and whether the pen's inverse kinematics
-    put the contact point on each (within ``pen_reach.REACH_TOLERANCE_M``)."""
+    """The pen's M targets, and how near the pen's inverse kinematics put the contact point to
+    each (reached: within ``pen_reach.REACH_TOLERANCE_M``)."""
 
-    uv_m: NDArray[np.float64]
-    lift_m: NDArray[np.float64]
-    stroke: NDArray[np.int64]
-    q: NDArray[np.float64]
+    uv_m: NDArray[np.float64]  # (M, 2) board points
+    lift_m: NDArray[np.float64]  # (M,) height off the board, 0: pressing
+    stroke: NDArray[np.int64]  # (M,) the stroke each traces, -1: moving with the pen up
+    q: NDArray[np.float64]  # (M, 4) joints
     reached: NDArray[np.bool_]
     error_m: NDArray[np.float64]
 
