@@ -1,21 +1,14 @@
 """Which action a demonstration shows, the figure it should give, and the figure a run
 recognised (DESIGN.md §14, §16).
 
-- A recorded motion's action comes from a ``--labels`` CSV if it names the file, else from a
-  UTD-MHAD-style file name ``a<action>_s<subject>_t<trial>`` (``a9_s1_t2.trc`` shows ``a9``); a
-  scripted figure is its own action (``circle``).
-- The figure an action should give is the table of actions (`robotlib.gesture.actions`), in
-  two vocabularies: the figure level's (`FigureName`: ``kind`` and an optional ``direction``,
-  such as ``circle cw``) and the older class of ``drawing.demo_class`` /
-  ``drawing.robot_class`` (``hline``, ``vline``, ``circle``, ``other``).
-- What a run recognised is read from its metrics.json ``drawing`` section: ``demo_figure`` /
-  ``robot_figure`` (``{"kind", "direction", ...}``) where present, else ``demo_class`` /
-  ``robot_class``; it is judged in the same vocabulary.
+A motion's action is its ``--labels`` CSV row, else its UTD-MHAD-style name (``a9_s1_t2.trc``
+shows ``a9``); a scripted figure is its own action. What an action should give is the table of
+actions (`robotlib.gesture.actions`), as a `FigureName` and as a drawing class (hline, vline,
+circle, other). `Recognised.of` reads a run's metrics.json ``drawing`` section (the figures
+where present, else the classes) and judges it in the same vocabulary.
 
->>> utd_action("a10_s2_t4.trc")
-'a10'
->>> utd_action("walk.bvh") is None
-True
+>>> utd_action("a10_s2_t4.trc"), utd_action("walk.bvh") is None
+('a10', True)
 """
 
 from __future__ import annotations
