@@ -16,11 +16,13 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.arc_length import resample_by_arc_length
 from robotlib.common.errors import BadInput
 from robotlib.gesture import models
 from robotlib.gesture.clean import clean_strokes, strokes_size
 from robotlib.gesture.models import Hypothesis
 from robotlib.gesture.pieces import PathMeasure, piece_tables
+from robotlib.gesture.plane import per_point
 from robotlib.gesture.records import KINDS, Figure, FreeFit
 
 MIN_POINTS = 3  # a drawing needs at least this many distinct points
@@ -29,17 +31,6 @@ MAX_POINTS = 80  # longer drawings are resampled along their length to this many
 
 def _extent(q: NDArray[np.float64]) -> float:
     return float(np.linalg.norm(np.ptp(q, axis=0)))
-
-
-def _resample(q: NDArray[np.float64], depth: NDArray[np.float64], n: int
-              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.intp]]:
-    """n points at equal steps of path length (corners may be cut by half a step), with the
-    index of the input point each one came from."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(q, axis=0), axis=1))])
-    t = np.linspace(0.0, s[-1], n)
-    out = np.stack([np.interp(t, s, q[:, 0]), np.interp(t, s, q[:, 1])], axis=1)
-    index = np.clip(np.searchsorted(s, t), 0, len(q) - 1)
-    return out, np.interp(t, s, depth), index
 
 
 def figure_of(h: Hypothesis, segment: tuple[int, int], q: NDArray[np.float64]) -> Figure:
@@ -86,9 +77,7 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
     q = np.asarray(path_uv_m, dtype=float)
     if q.ndim != 2 or q.shape[1] != 2:
         raise BadInput(f"recognise: a drawing is (N, 2) board points, got shape {q.shape}")
-    d = np.zeros(len(q)) if depth_m is None else np.asarray(depth_m, dtype=float)
-    if d.shape != (len(q),):
-        raise BadInput(f"recognise: depth must be ({len(q)},), got {d.shape}")
+    d = per_point(depth_m, len(q), 0.0, "recognise: depth")
     n_in = len(q)
     ok = np.all(np.isfinite(q), axis=1) & np.isfinite(d)
     q, d = q[ok], d[ok]
@@ -99,7 +88,10 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
         raise BadInput(f"recognise: the drawing is smaller than {models.TAU_FLOOR_M * 100:.0f} cm")
     jitter = models.jitter_m(np.concatenate([q, d[:, None]], axis=1))
     if len(q) > MAX_POINTS:
-        q, d, _ = _resample(q, d, MAX_POINTS)
+        # equal steps of path length on the plane, the depth carried along (a corner may be
+        # cut by half a step)
+        qd = resample_by_arc_length(np.column_stack([q, d]), MAX_POINTS, dims=2)
+        q, d = qd[:, :2], qd[:, 2]
     step2 = np.linalg.norm(np.diff(q, axis=0), axis=1)
     step = np.sqrt(step2**2 + np.diff(d) ** 2)
     tau, tau_d = models.tolerances(size, jitter)
