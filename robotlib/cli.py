@@ -16,14 +16,25 @@ from robotlib import commands
 from robotlib.common.errors import EXIT_BAD_INPUT, ImitationError, exit_code
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # argparse's own errors are bad input too: one line
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose own errors are bad input too: exit 2 and one line (the
+    `robotlib` and `station` commands)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def escape_unencodable_output() -> None:
+    """Print a path that is not UTF-8 escaped (backslashreplace) instead of failing on it."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            reconfigure(errors="backslashreplace")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="robotlib", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    parser = OneLineParser(prog="robotlib", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     sub.required = True
     for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
         module = importlib.import_module(f"{commands.__name__}.{info.name}")
@@ -32,10 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    for stream in (sys.stdout, sys.stderr):  # a path that is not UTF-8 is printed escaped
-        reconfigure = getattr(stream, "reconfigure", None)
-        if reconfigure is not None:
-            reconfigure(errors="backslashreplace")
+    escape_unencodable_output()
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

@@ -17,17 +17,12 @@ import argparse
 import json
 import sys
 from pathlib import Path
-from typing import NoReturn
 
+from robotlib.cli import OneLineParser, escape_unencodable_output
 from robotlib.common.errors import EXIT_BAD_INPUT, BadInput, ImitationError, exit_code
 from robotlib.log import topics
 
 DEFAULT_SERVE_PLUGINS = ("raw", "vision", "stick", "imitation", "drawing")
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> NoReturn:  # argparse's own errors are bad input too: one line
-        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _port(text: str) -> int:
@@ -145,8 +140,8 @@ def cmd_label(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="station", description="monitor streams and logs")
-    sub = ap.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    ap = OneLineParser(prog="station", description="monitor streams and logs")
+    sub = ap.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
 
     p = sub.add_parser("plugins", help="list the plugins")
     p.add_argument("--json", action="store_true")
@@ -202,10 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    for stream in (sys.stdout, sys.stderr):  # a path that is not UTF-8 is printed escaped
-        reconfigure = getattr(stream, "reconfigure", None)
-        if reconfigure is not None:
-            reconfigure(errors="backslashreplace")
+    escape_unencodable_output()
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

@@ -234,7 +234,7 @@ class HttpServer:
         self.bind = bind
         self.port: int = int(self._server.effective_port)
         self._thread: threading.Thread | None = None
-        self._accept_in_batches(connection_limit)
+        self._accept_in_batches()
         self._close_slow_senders(request_deadline_s)
         self.slow_closed = 0  # connections closed for sending too slowly
 
@@ -268,7 +268,7 @@ class HttpServer:
 
         srv.maintenance = maintenance
 
-    def _accept_in_batches(self, limit: int) -> None:
+    def _accept_in_batches(self) -> None:
         """Accept every waiting connection when the listener is ready, not one per turn of the
         poll loop: a turn costs time per open connection, so after a burst (a thousand
         half-open sockets) one accept per turn left a newcomer in the listen queue for
@@ -278,10 +278,12 @@ class HttpServer:
 
         def handle_accept() -> None:
             for _ in range(ACCEPT_BATCH):
-                before = len(srv._map)
+                before = len(srv.active_channels)
                 one()
-                if len(srv._map) == before or len(srv._map) >= limit:
-                    return  # nothing more waiting (or the limit reached)
+                # nothing more waiting, or waitress's own connection limit reached (`readable`
+                # is where waitress stops listening: it counts its listener and trigger too)
+                if len(srv.active_channels) == before or not srv.readable():
+                    return
 
         srv.handle_accept = handle_accept
 
@@ -300,8 +302,8 @@ class HttpServer:
         """Close the listener and every connection, stop the workers."""
         srv = self._server
 
-        def close_all() -> None:
-            for ch in list(srv._map.values()):
+        def close_all() -> None:  # the poll loop ends when its map is empty
+            for ch in [*srv.active_channels.values(), srv]:  # srv.close: listener and trigger
                 try:
                     ch.close()
                 except OSError:

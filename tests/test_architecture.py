@@ -229,3 +229,157 @@ def test_topics_are_named_only_in_the_topic_table():
                  for p in sources(pkg) if p != table
                  for line, value in string_literals(p) if value in names]
     assert offenders == []
+
+
+# -- public seams: nothing reaches into another module's or a library's private names ----------
+
+def is_private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+def private_reaches(source: str, filename: str = "<source>") -> list[str]:
+    """Where a file takes a private name from elsewhere: ``from m import _x``, a private module
+    (``numpy._core``), or ``obj._x`` on anything but ``self``/``cls`` (an imported module, an
+    object of another class, a library's object). Each as "line: what"."""
+    out = []
+    for node in ast.walk(ast.parse(source, filename=filename)):
+        if isinstance(node, ast.ImportFrom | ast.Import):
+            modules = [node.module or ""] if isinstance(node, ast.ImportFrom) else \
+                [a.name for a in node.names]
+            out += [f"{node.lineno}: module {m}" for m in modules
+                    if any(is_private(part) for part in m.split("."))]
+            if isinstance(node, ast.ImportFrom):
+                out += [f"{node.lineno}: from {'.' * node.level}{node.module or ''} import "
+                        f"{a.name}" for a in node.names if is_private(a.name)]
+        elif isinstance(node, ast.Attribute) and is_private(node.attr) and not (
+                isinstance(node.value, ast.Name) and node.value.id in ("self", "cls")):
+            out.append(f"{node.lineno}: {ast.unparse(node)}")
+    return out
+
+
+#: Reaches into private names still in files whose owners are changing them (emptied at merge):
+#: argparse has no public name for the sub-parsers object the commands' ``register`` takes.
+PENDING_PRIVATE = {f"robotlib/commands/{name}.py" for name in (
+    "bench", "demo", "evaluate", "fuzzy", "imitate", "log", "msi", "naoqi_sim", "record",
+    "replay", "train", "view")}
+
+
+def test_no_private_name_is_taken_from_another_module():
+    # the library and its tools; the tests may pin a private helper of the module they test
+    offenders, pending = [], set()
+    for pkg in (*PACKAGES, "tools"):
+        for p in sources(pkg):
+            rel = p.relative_to(ROOT).as_posix()
+            found = private_reaches(p.read_text(), rel)
+            if rel in PENDING_PRIVATE:
+                pending |= {rel} if found else set()
+                continue
+            offenders += [f"{rel}:{f}" for f in found]
+    assert offenders == []
+    assert pending == PENDING_PRIVATE, f"fixed: drop {PENDING_PRIVATE - pending} from the list"
+
+
+def test_the_private_name_check_finds_made_up_offenders():
+    source = ("from robotlib.log.losses import Recovery, _Hidden\n"
+              "import numpy._core\n"
+              "from waitress import server\n"
+              "def f(srv, models):\n"
+              "    return srv._map, models._seeds(), server._internal\n"
+              "class A:\n"
+              "    def g(self):\n"
+              "        return self._mine, A.__name__\n")
+    assert sorted(private_reaches(source)) == sorted([
+        "1: from robotlib.log.losses import _Hidden", "2: module numpy._core", "5: srv._map",
+        "5: models._seeds", "5: server._internal"])
+
+
+# -- vision is imported for vision only: errors and file writing are the base layer's -----------
+
+def base_layer_names() -> set[str]:
+    """The public names the base layer defines (errors, output and input files)."""
+    names = set()
+    for p in (ROOT / "robotlib/common").rglob("*.py"):
+        for node in ast.parse(p.read_text()).body:
+            if isinstance(node, ast.FunctionDef | ast.ClassDef):
+                names.add(node.name)
+            elif isinstance(node, ast.Assign):
+                names |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+    return {n for n in names if not n.startswith("_")}
+
+
+def base_layer_definitions(source: str, base: set[str]) -> list[str]:
+    """What a vision module defines that belongs to the base layer: an exception class, or a
+    function or class of a base-layer name (an output or input-file helper)."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ClassDef) and any(
+                ast.unparse(b).endswith(("Error", "Exception", "Warning", "BadInput",
+                                         "RuntimeFailure")) for b in node.bases):
+            out.append(f"{node.lineno}: exception class {node.name}")
+        elif isinstance(node, ast.FunctionDef | ast.ClassDef) and node.name in base:
+            out.append(f"{node.lineno}: {node.name} (the base layer's)")
+        elif isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == "__all__" for t in node.targets):
+            out += [f"{node.lineno}: re-exports {e.value}" for e in ast.walk(node.value)
+                    if isinstance(e, ast.Constant) and e.value in base]
+    return out
+
+
+def vision_imports_for_the_base(source: str, vision_modules: set[str], base: set[str]
+                                ) -> list[str]:
+    """Imports of vision that do not name a vision algorithm: a vision module that does not
+    exist (``vision.errors``, ``vision.outputs`` are gone), or a name the base layer defines
+    (an error, a file helper) taken through vision."""
+    out = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            out += [f"{node.lineno}: import {a.name}" for a in node.names
+                    if a.name.split(".")[0] == "vision" and a.name not in vision_modules]
+        elif isinstance(node, ast.ImportFrom) and not node.level and \
+                (node.module or "").split(".")[0] == "vision":
+            mod = node.module or ""
+            for a in node.names:
+                sub = f"{mod}.{a.name}"
+                if sub in vision_modules:
+                    continue  # `from vision import table_file`
+                if mod not in vision_modules or a.name in base:
+                    out.append(f"{node.lineno}: from {mod} import {a.name}")
+    return out
+
+
+def test_vision_defines_no_errors_and_no_file_helpers():
+    base = base_layer_names()
+    assert {"BadInput", "ImitationError", "write_image", "atomic_write"} <= base
+    offenders = [f"{p.relative_to(ROOT)}:{f}" for p in sources("vision")
+                 for f in base_layer_definitions(p.read_text(), base)]
+    assert offenders == []
+
+
+def test_every_import_of_vision_names_a_vision_algorithm():
+    base, vision_modules = base_layer_names(), {m for m in known_modules()
+                                                if m.split(".")[0] == "vision"}
+    offenders = [f"{p.relative_to(ROOT)}:{f}" for pkg in (*PACKAGES, "tests", "tools")
+                 for p in sources(pkg)
+                 for f in vision_imports_for_the_base(p.read_text(), vision_modules, base)]
+    assert offenders == []
+
+
+def test_the_vision_checks_find_made_up_offenders():
+    base, vision_modules = base_layer_names(), {"vision", "vision.blobs", "vision.frame"}
+    module = ("from robotlib.common.errors import BadInput\n"
+              "class TableError(BadInput):\n    pass\n"
+              "class VisionError(Exception):\n    pass\n"
+              "def write_image(path, image):\n    pass\n"
+              "def find_blobs(labels):\n    pass\n"
+              "__all__ = ['BadInput', 'find_blobs']\n")
+    assert sorted(base_layer_definitions(module, base)) == [
+        "10: re-exports BadInput", "2: exception class TableError",
+        "4: exception class VisionError", "6: write_image (the base layer's)"]
+    user = ("from vision.errors import BadInput\n"
+            "import vision.outputs\n"
+            "from vision.frame import YUV422Frame, BadInput\n"
+            "from vision import blobs, frame\n"
+            "from vision.blobs import find_blobs\n")
+    assert sorted(vision_imports_for_the_base(user, vision_modules, base)) == [
+        "1: from vision.errors import BadInput", "2: import vision.outputs",
+        "3: from vision.frame import BadInput"]

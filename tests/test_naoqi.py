@@ -5,6 +5,7 @@ drawing, a throttled camera)."""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import signal
@@ -12,8 +13,9 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -37,53 +39,36 @@ from robotlib.robots import load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAIN_CLIENT = Path(__file__).with_name("naoqi_plain_client.py")
-SIM_START_S = 90.0  # the simulated robot's start (imports, the world) on a busy 2-core machine
 
 
 def env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(ROOT)}
 
 
-class Sim:
-    """`robotlib naoqi-sim` in a subprocess; ``url`` once it listens."""
+def _load_tool() -> Any:
+    """tools/naoqi_compare.py, whose `SimRobot` runs the simulated Nao for the tests too."""
+    spec = importlib.util.spec_from_file_location("naoqi_compare", ROOT / "tools/naoqi_compare.py")
+    assert spec is not None and spec.loader is not None
+    module = sys.modules.setdefault("naoqi_compare", importlib.util.module_from_spec(spec))
+    if not hasattr(module, "SimRobot"):
+        spec.loader.exec_module(module)
+    return module
 
-    def __init__(self, *args: str) -> None:
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "robotlib.cli", "naoqi-sim", "--listen",
-             "tcp://127.0.0.1:0", *args], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
-            text=True, env=env())
-        assert self.proc.stdout is not None
-        deadline = time.monotonic() + SIM_START_S
-        self.url = ""
-        while time.monotonic() < deadline:
-            line = self.proc.stdout.readline()
-            if not line:
-                break
-            if "listening on " in line:
-                self.url = line.split("listening on ")[1].strip()
-                break
-        assert self.url.startswith("tcp://127.0.0.1:"), "naoqi-sim did not start"
 
-    def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
-            try:
-                self.proc.wait(30)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
+Sim = _load_tool().SimRobot  # `robotlib naoqi-sim` in a subprocess; ``url`` once it listens
 
 
 @pytest.fixture(scope="module")
-def sim_circle() -> Iterator[Sim]:
-    sim = Sim("--figure", "circle", "--speed", "4")
+def sim_circle(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
+    sim = Sim(("--figure", "circle", "--speed", "4"), tmp_path_factory.mktemp("sim") / "sim.log")
     yield sim
     sim.stop()
 
 
 @pytest.fixture
-def sim_hline() -> Iterator[Sim]:
-    sim = Sim("--figure", "hline", "--speed", "4")  # 56 frames: the shortest figure
+def sim_hline(tmp_path: Path) -> Iterator[Any]:
+    # 56 frames: the shortest figure
+    sim = Sim(("--figure", "hline", "--speed", "4"), tmp_path / "sim.log")
     yield sim
     sim.stop()
 
@@ -261,22 +246,19 @@ def test_a_figure_end_to_end_through_naoqi(sim_hline, tmp_path):
     np.testing.assert_allclose(q, REST_RAD, atol=0.05)
 
 
-@pytest.mark.slow
-def test_the_robot_killed_mid_demonstration_is_exit_1_and_the_log_kept(tmp_path):
-    from robotlib.log import LogReader, topics
-
-    sim = Sim("--figure", "circle", "--speed", "4")
-    out = tmp_path / "out"
+def kill_the_robot_during(sim: Any, out: Path, ready: Callable[[], bool], deadline_s: float,
+                          poll_s: float, after_s: float = 0.0) -> tuple[int, str]:
+    """The circle imitated live on ``sim`` into ``out``; the robot killed ``after_s`` after
+    ``ready()`` (polled every ``poll_s``, for at most ``deadline_s``): the job's exit code and
+    stderr."""
     job = subprocess.Popen([sys.executable, "-m", "robotlib.cli", "imitate", "--figure",
                             "circle", "--robot-url", sim.url, "--out", str(out)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
     try:
-        deadline = time.monotonic() + 300
-        while time.monotonic() < deadline:  # into the demonstration, then kill the robot
-            taken = qi_call(sim.url, "ALMemory", "getData", "RobotlibSim/FramesTaken")
-            if isinstance(taken, int) and taken >= 60:
-                break
-            time.sleep(0.5)
+        deadline = time.monotonic() + deadline_s
+        while time.monotonic() < deadline and not ready():
+            time.sleep(poll_s)
+        time.sleep(after_s)
         sim.proc.kill()
         sim.proc.wait()
         _, stderr = job.communicate(timeout=120)
@@ -284,7 +266,22 @@ def test_the_robot_killed_mid_demonstration_is_exit_1_and_the_log_kept(tmp_path)
         sim.stop()
         if job.poll() is None:
             job.kill()
-    assert job.returncode == 1
+    return job.returncode, stderr
+
+
+@pytest.mark.slow
+def test_the_robot_killed_mid_demonstration_is_exit_1_and_the_log_kept(tmp_path):
+    from robotlib.log import LogReader, topics
+
+    sim = Sim(("--figure", "circle", "--speed", "4"), tmp_path / "sim.log")
+    out = tmp_path / "out"
+
+    def into_the_demonstration() -> bool:
+        taken = qi_call(sim.url, "ALMemory", "getData", "RobotlibSim/FramesTaken")
+        return isinstance(taken, int) and taken >= 60
+
+    returncode, stderr = kill_the_robot_during(sim, out, into_the_demonstration, 300.0, 0.5)
+    assert returncode == 1
     lines = errors(stderr)
     assert len(lines) == 1 and "connection to the robot was lost" in lines[0]
     kept = tmp_path / "out-perception.mcap.partial"
@@ -298,26 +295,14 @@ def test_the_robot_killed_mid_demonstration_is_exit_1_and_the_log_kept(tmp_path)
 def test_the_robot_killed_mid_drawing_is_exit_1_and_the_arms_last_state_logged(tmp_path):
     from robotlib.log import LogReader, topics
 
-    sim = Sim("--figure", "circle")  # real time: the drawing lasts a few seconds
-    out = tmp_path / "out"
-    job = subprocess.Popen([sys.executable, "-m", "robotlib.cli", "imitate", "--figure",
-                            "circle", "--robot-url", sim.url, "--out", str(out)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
-    try:
-        deadline = time.monotonic() + 900
-        while time.monotonic() < deadline:  # drawing: the stiffness is on
-            if qi_call(sim.url, "ALMotion", "getStiffnesses", "RArm") == [1.0] * 4:
-                break
-            time.sleep(0.2)
-        time.sleep(1.5)
-        sim.proc.kill()
-        sim.proc.wait()
-        _, stderr = job.communicate(timeout=120)
-    finally:
-        sim.stop()
-        if job.poll() is None:
-            job.kill()
-    assert job.returncode == 1, stderr[-2000:]
+    sim = Sim(("--figure", "circle"), tmp_path / "sim.log")  # real time: drawing takes seconds
+
+    def drawing() -> bool:  # the stiffness is on
+        return qi_call(sim.url, "ALMotion", "getStiffnesses", "RArm") == [1.0] * 4
+
+    returncode, stderr = kill_the_robot_during(sim, tmp_path / "out", drawing, 900.0, 0.2,
+                                               after_s=1.5)
+    assert returncode == 1, stderr[-2000:]
     lines = errors(stderr)
     assert len(lines) == 1 and "connection to the robot was lost" in lines[0]
     with LogReader(tmp_path / "out-perception.mcap.partial") as reader:
@@ -327,7 +312,7 @@ def test_the_robot_killed_mid_drawing_is_exit_1_and_the_arms_last_state_logged(t
 
 @pytest.mark.slow
 def test_ctrl_c_mid_drawing_stops_the_arm_and_gives_the_stiffness_back(tmp_path):
-    sim = Sim("--figure", "circle", "--speed", "4")
+    sim = Sim(("--figure", "circle", "--speed", "4"), tmp_path / "sim.log")
     try:
         job = subprocess.Popen([sys.executable, "-m", "robotlib.cli", "imitate", "--figure",
                                 "circle", "--robot-url", sim.url, "--out",
@@ -353,7 +338,7 @@ def test_ctrl_c_mid_drawing_stops_the_arm_and_gives_the_stiffness_back(tmp_path)
 
 @pytest.mark.slow
 def test_a_throttled_camera_loses_frames_and_perception_goes_on(tmp_path):
-    sim = Sim("--figure", "circle", "--speed", "4", "--throttle-fps", "5")
+    sim = Sim(("--figure", "circle", "--speed", "4", "--throttle-fps", "5"), tmp_path / "sim.log")
     out = tmp_path / "out"
     try:
         r = robotlib("imitate", "--figure", "circle", "--robot-url", sim.url, "--duration",

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vision import BadInput, find_blobs
+from robotlib.common.errors import BadInput
+from vision import find_blobs
 from vision.table_training import train_colour_table
 
 try:

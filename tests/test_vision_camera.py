@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vision import BadInput, Camera
+from robotlib.common.errors import BadInput
+from vision import Camera
 
 
 def nao() -> Camera:

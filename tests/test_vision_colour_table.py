@@ -9,7 +9,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from vision import DEFAULT_CLASSES, BadInput, ColourClass, ColourTable, YUV422Frame, table_file
+from robotlib.common.errors import BadInput
+from vision import DEFAULT_CLASSES, ColourClass, ColourTable, YUV422Frame, table_file
 from vision.labels import load_mask, save_mask
 from vision.plots import plot_resolution_study, plot_sigma_curve
 from vision.studies import resolution_study

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.blobs import blobs
 from robotlib.pipeline.markers import MarkerRules, markers
 from vision import (
-    BadInput,
     Camera,
     Marker,
     Markers,

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from vision import RESOLUTIONS, BadInput, YUV422Frame, add_sensor_noise, rgb_to_frame
+from robotlib.common.errors import BadInput
+from vision import RESOLUTIONS, YUV422Frame, add_sensor_noise, rgb_to_frame
 from vision.frame import yuv444_to_frame, yuv_to_rgb
 
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from robotlib.common.errors import BadInput
 from robotlib.pipeline.blobs import blobs as find_blobs
 from robotlib.pipeline.markers import MarkerRules, markers
-from vision import DEFAULT_CLASSES, BadInput, Blob, Marker, Markers, find_markers
+from vision import DEFAULT_CLASSES, Blob, Marker, Markers, find_markers
 from vision.markers import marker_colour_index
 
 INDEX = marker_colour_index([c.name for c in DEFAULT_CLASSES])

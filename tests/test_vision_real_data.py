@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vision import BadInput, ColourClass, YUV422Frame
+from robotlib.common.errors import BadInput
+from vision import ColourClass, YUV422Frame
 from vision.cmvision import load_cmvision_tm
 from vision.frame import yuv444_to_frame
 from vision.table_training import train_colour_table

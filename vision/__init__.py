@@ -1,6 +1,7 @@
 """Perception: camera frames (YUV422), the GRNN colour table, blobs, markers and the stick figure.
 
-`vision` depends on nothing else of this project; `robotlib` and `station` build on it. It holds
+`vision` depends on nothing else of this project but the base layer (`robotlib.common`, whose
+errors it raises: import them from there); `robotlib` and `station` build on it. It holds
 the algorithms, one per module; the main job wires them into steps in `robotlib.pipeline`
 (DESIGN.md §3, §6): YUV422Frame -> ColourTable.classify -> find_blobs -> find_markers ->
 StickFigureEstimator.estimate (OrthographicEstimator or PerspectiveEstimator) -> StickFigure.
@@ -8,7 +9,6 @@ Between whole frames `vision.tracking` finds the markers in windows around the l
 the compiled lookups and labelling of `vision.lookup`, and the same answer.
 """
 
-from robotlib.common.errors import BadInput, ImitationError, RuntimeFailure
 from vision.blobs import Blob, find_blobs
 from vision.camera import Camera
 from vision.colour_table import DEFAULT_CLASSES, ColourClass, ColourTable
@@ -22,17 +22,14 @@ from vision.stick_figure import StickFigure
 __all__ = [
     "DEFAULT_CLASSES",
     "RESOLUTIONS",
-    "BadInput",
     "Blob",
     "Camera",
     "ColourClass",
     "ColourTable",
-    "ImitationError",
     "Marker",
     "Markers",
     "OrthographicEstimator",
     "PerspectiveEstimator",
-    "RuntimeFailure",
     "StickFigure",
     "StickFigureEstimator",
     "YUV422Frame",

@@ -183,6 +183,27 @@ def _bracket_depth(text: str) -> int:
     return best
 
 
+def read_metadata(arrays: dict[str, NDArray[Any]], key: str, path: Path, what: str, *,
+                  file_format: str, version: int, remedy: str) -> dict[str, Any]:
+    """The JSON object an artefact keeps as bytes in ``arrays[key]``, checked to be of
+    ``file_format`` and ``version`` (BadInput naming ``path`` and ``what`` otherwise;
+    ``remedy`` says what to do about another version)."""
+    if key not in arrays:
+        raise BadInput(f"{path}: not a {what} file (no metadata)")
+    raw = arrays[key]
+    if raw.dtype != np.uint8 or raw.ndim != 1:
+        raise BadInput(f"{path}: corrupt {what} metadata (not a byte string)")
+    meta = parse_json(raw.tobytes(), str(path))
+    if not isinstance(meta, dict):
+        raise BadInput(f"{path}: corrupt {what} metadata (not an object)")
+    if meta.get("format") != file_format:
+        raise BadInput(f"{path}: not a {what} file (format {meta.get('format')!r})")
+    if meta.get("format_version") != version:
+        raise BadInput(f"{path}: {what} format version {meta.get('format_version')!r}, this "
+                       f"program reads version {version}; {remedy}")
+    return meta
+
+
 def finite_int(value: Any, what: str, lo: int, hi: int) -> int:
     """``value`` as an int in [lo, hi]: a JSON integer (or integral float), never inf/NaN."""
     if isinstance(value, bool) or not isinstance(value, int | float):
@@ -209,4 +230,4 @@ def finite_float(value: Any, what: str) -> float:
 
 
 __all__ = ["MAX_JSON_BYTES", "MAX_JSON_DEPTH", "finite_float", "finite_int", "load_npz",
-           "parse_json", "read_limited"]
+           "parse_json", "read_limited", "read_metadata"]

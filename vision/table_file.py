@@ -16,7 +16,7 @@ import numpy as np
 
 from robotlib.common.errors import BadInput
 from robotlib.common.output_files import atomic_write
-from vision.artefact_io import finite_float, finite_int, load_npz, parse_json
+from vision.artefact_io import finite_float, finite_int, load_npz, read_metadata
 from vision.colour_table import ColourClass, ColourTable
 from vision.grnn import SigmaCurve
 
@@ -72,16 +72,9 @@ def load(path: str | Path) -> ColourTable:
                       max_array_bytes=MAX_ARRAY_BYTES, max_arrays=MAX_ARRAYS)
     if not {"lut", "meta"} <= set(arrays):
         raise BadInput(f"{path} is not a colour table (arrays {sorted(arrays)})")
-    lut, meta_bytes = arrays["lut"], arrays["meta"]
-    if meta_bytes.dtype != np.uint8 or meta_bytes.ndim != 1:
-        raise BadInput(f"{path}: colour table metadata is not a byte string")
-    meta = parse_json(meta_bytes.tobytes(), str(path))
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise BadInput(f"{path} is not a colour table file (format {meta.get('format')!r})"
-                       if isinstance(meta, dict) else f"{path}: metadata is not an object")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise BadInput(f"{path}: colour table format version {meta.get('format_version')!r} "
-                       f"is not supported (this code reads version {FORMAT_VERSION})")
+    lut = arrays["lut"]
+    meta = read_metadata(arrays, "meta", path, "colour table", file_format=FORMAT,
+                         version=FORMAT_VERSION, remedy="retrain it (robotlib train colour-table)")
     try:
         bits = finite_int(meta["bits"], "bits", 1, 8)
         # the RGB length is checked by check_classes when the ColourTable is built below

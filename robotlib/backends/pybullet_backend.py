@@ -219,7 +219,7 @@ class World:
             self._exclude_adjacent(body, parent)
             self.contacts[key] = []
         for name in effort:  # every motor holds its joint where it is
-            self._hold(body, name, 0.0)
+            self.hold_joint(body, name, 0.0)
         pen = robot.description.pen
         if pen is not None and PEN_TIP_JOINT in joint_index:
             j = joint_index[PEN_TIP_JOINT]
@@ -282,7 +282,7 @@ class World:
             for (link, other), (force, _, point) in pairs.items():
                 rows.append((self.steps, self.time_s, link, other, force, *point))
 
-    def _hold(self, body: Body, joint: str, position_rad: float,
+    def hold_joint(self, body: Body, joint: str, position_rad: float,
               max_velocity_rad_s: float | None = None) -> None:
         """Position control of one joint, within its effort limit."""
         kwargs = {} if max_velocity_rad_s is None else {"maxVelocity": max_velocity_rad_s}
@@ -351,7 +351,7 @@ class World:
         for name, value in q.items():
             self.client.resetJointState(body.uid, body.joint_index[name], float(value))
             if name in body.effort:
-                self._hold(body, name, float(value))
+                self.hold_joint(body, name, float(value))
 
     def joint_positions(self, key: str, names: tuple[str, ...]) -> NDArray[np.float64]:
         body = self.bodies[key]
@@ -522,7 +522,7 @@ class PyBulletBackend(RobotBackend):
 
     def _set_targets(self, targets: NDArray[np.float64]) -> None:
         for name, q, v in zip(self.joint_names, targets, self.max_speed_rad_s, strict=True):
-            self.world._hold(self._body, name, float(q), float(v))
+            self.world.hold_joint(self._body, name, float(q), float(v))
 
     def _reset(self, q: NDArray[np.float64]) -> None:
         self.world.set_joints(self.key, dict(zip(self.joint_names, q, strict=True)))

@@ -5,7 +5,7 @@
 line that says what is there instead: a folder, a FIFO, nothing, no permission);
 `read_regular` reads a regular file whose stat is known, refusing one larger than a limit
 (before anything is allocated) or one that grew while it was read. Used by the motion readers
-(robotlib.motion._io), the artefact reader (vision.artefact_io) and the output checks
+(robotlib.motion.recording_files), the artefact reader (vision.artefact_io) and the output checks
 (robotlib.common.output_files).
 """
 

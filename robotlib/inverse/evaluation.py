@@ -99,7 +99,7 @@ def compare_inverse_models(models: InverseModels, n_test: int = 2000, seed: int 
             reg = MLPRegressor(hidden_layer_sizes=(int(models.hidden[k]),), activation="tanh",
                                solver="lbfgs", alpha=0.0, max_iter=sklearn_max_iter,
                                max_fun=10 * sklearn_max_iter, tol=1e-10,
-                               random_state=models._seeds()[k + 1])
+                               random_state=models.seeds()[k + 1])
             reg.fit((x - xm) / xs, ((y - ym) / ys).squeeze())
             sk[name] = (reg, xm, xs, ym, ys)
     sk_time = time.perf_counter() - t0

@@ -150,7 +150,8 @@ class InverseModels:
         """``workspace``, or the arm's `default_workspace` when it is None."""
         return self.workspace if self.workspace is not None else default_workspace(self.arm_model())
 
-    def _seeds(self) -> list[int]:
+    def seeds(self) -> list[int]:
+        """The four seeds drawn from ``seed``: the training data's, then one per net."""
         return [int(s) for s in np.random.SeedSequence(int(self.seed)).generate_state(4)]
 
     def make_data(self) -> TrainingData:
@@ -158,7 +159,7 @@ class InverseModels:
         return make_training_data(self.arm_model(), self.resolved_workspace(),
                                   n_elbow=self.n_elbow_samples,
                                   singular_margin_deg=self.singular_margin_deg,
-                                  rng=np.random.default_rng(self._seeds()[0]))
+                                  rng=np.random.default_rng(self.seeds()[0]))
 
     def fit(self, data: TrainingData | None = None, progress: bool = False) -> InverseModels:
         """Train the three nets by LM on ``data`` (default: `make_data`); returns self."""
@@ -168,7 +169,7 @@ class InverseModels:
         data = self.make_data() if data is None else data
         if len(self.hidden) != 3 or min(self.hidden) < 1:
             raise BadInput(f"hidden needs three positive sizes, got {self.hidden}")
-        seeds = self._seeds()
+        seeds = self.seeds()
         sets = {}
         for split, q in (("train", data.shoulder_train_q), ("val", data.shoulder_val_q)):
             sets["shoulder", split] = (shoulder_features(arm.stick(q)), np.degrees(q[:, :2]))

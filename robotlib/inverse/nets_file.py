@@ -20,7 +20,7 @@ from robotlib.inverse.mlp import TanhMLP
 from robotlib.inverse.nets import FORMAT, FORMAT_VERSION, NET_NAMES, InverseModels
 from robotlib.inverse.workspace import Workspace
 from robotlib.robots import load_robot
-from vision.artefact_io import finite_float, finite_int, load_npz, parse_json
+from vision.artefact_io import finite_float, finite_int, load_npz, read_metadata
 
 MAX_FILE_BYTES = 64 * 1024 * 1024
 MAX_ARRAY_BYTES = 16 * 1024 * 1024
@@ -63,18 +63,8 @@ def load(path: str | os.PathLike[str], robot: str | None = None,
     p = Path(path)
     arrays = load_npz(p, "inverse-model file", max_file_bytes=MAX_FILE_BYTES,
                       max_array_bytes=MAX_ARRAY_BYTES, max_arrays=MAX_ARRAYS)
-    if "metadata_json" not in arrays:
-        raise BadInput(f"{p}: not an inverse-model file (no metadata)")
-    raw_meta = arrays["metadata_json"]
-    if raw_meta.dtype != np.uint8 or raw_meta.ndim != 1:
-        raise BadInput(f"{p}: corrupt metadata (not a byte string)")
-    meta = parse_json(raw_meta.tobytes(), str(p))
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise BadInput(f"{p}: not an inverse-model file (format {meta.get('format')!r})"
-                       if isinstance(meta, dict) else f"{p}: corrupt metadata")
-    if meta.get("format_version") != FORMAT_VERSION:
-        raise BadInput(f"{p}: inverse-model format version {meta.get('format_version')!r}, "
-                       f"this program reads version {FORMAT_VERSION}; retrain the models")
+    meta = read_metadata(arrays, "metadata_json", p, "inverse-model", file_format=FORMAT,
+                         version=FORMAT_VERSION, remedy="retrain the models")
     try:
         file_robot, file_arm = str(meta["robot"]), str(meta["arm"])
         requested = str(meta.get("robot_requested", file_robot))

@@ -1,9 +1,10 @@
 """What a damaged or cut-off perception log lost, and why (DESIGN.md §10).
 
 `LostData` is one damaged stretch the reader (`robotlib.log.reader`) stepped over and what it
-held; `Recovery` is all of it, with what was read. While the reader scans, `_Lost` collects a
-stretch and `_Sequences` counts the messages lost in it from the writer's per-channel
-sequence numbers (and the summary's statistics, where the summary is intact).
+held; `Recovery` is all of it, with what was read. While the reader scans, `LostStretch`
+collects a stretch, `KeptChunk` a chunk it kept, and `SequenceAccount` counts the messages
+lost from the writer's per-channel sequence numbers (and the summary's statistics, where the
+summary is intact).
 """
 
 from __future__ import annotations
@@ -132,7 +133,7 @@ def _rel(t_ns: int | None, start_ns: int | None) -> float | None:
 
 
 @dataclass(eq=False)  # each stretch is itself: compared by identity
-class _Lost:
+class LostStretch:
     """A lost stretch while the scan runs (frozen into `LostData` at the end).
 
     ``content`` is set for a chunk that was read intact but not kept (out of order, or a
@@ -202,7 +203,7 @@ def _subtract(spans: list[tuple[int, int]], cut: tuple[int, int]
 
 
 @dataclass
-class _Kept:
+class KeptChunk:
     """A chunk the scan kept: where it is, its times, its sequence numbers per channel."""
 
     start_byte: int
@@ -211,7 +212,7 @@ class _Kept:
     seqs: dict[int, tuple[int, int]]  # channel -> [first, end)
 
 
-class _Sequences:
+class SequenceAccount:
     """The one account of what a log lost, from the writer's per-channel sequence numbers.
 
     The writer numbers each channel's messages 0, 1, 2, ... The scan reports, in file order,
@@ -226,37 +227,37 @@ class _Sequences:
     """
 
     def __init__(self) -> None:
-        self.events: list[_Kept | _Lost] = []
+        self.events: list[KeptChunk | LostStretch] = []
         self.reliable = True
 
-    def kept(self, chunk: _Kept) -> None:
+    def kept(self, chunk: KeptChunk) -> None:
         self.events.append(chunk)
 
-    def lost(self, x: _Lost) -> None:
+    def lost(self, x: LostStretch) -> None:
         self.events.append(x)
 
     def last_seq(self, cid: int) -> int:
         """The last sequence number of ``cid`` kept so far (-1: none)."""
         for e in reversed(self.events):
-            if isinstance(e, _Kept) and cid in e.seqs:
+            if isinstance(e, KeptChunk) and cid in e.seqs:
                 return e.seqs[cid][1] - 1
         return -1
 
-    def finish(self, totals: dict[int, int] | None, end_byte: int) -> list[_Lost]:
+    def finish(self, totals: dict[int, int] | None, end_byte: int) -> list[LostStretch]:
         """Charge every missing message; return all stretches in file order (new ones too).
 
         ``totals`` are the summary's per-channel counts (None: not intact); ``end_byte`` is
         where the data section ends (for a stretch missing after the last chunk).
         """
         events = self.events
-        stretches = [e for e in events if isinstance(e, _Lost)]
+        stretches = [e for e in events if isinstance(e, LostStretch)]
         if not self.reliable:  # not numbered one by one: nothing can be counted
             for x in stretches:
                 x.unknown = x.frames_unknown = True
             return stretches
-        kept = [(i, e) for i, e in enumerate(events) if isinstance(e, _Kept)]
+        kept = [(i, e) for i, e in enumerate(events) if isinstance(e, KeptChunk)]
         exact = [x for x in stretches if x.content is not None]
-        added: dict[int, _Lost] = {}  # event index -> the missing stretch before it
+        added: dict[int, LostStretch] = {}  # event index -> the missing stretch before it
         channels = {c for _, e in kept for c in e.seqs}
         channels |= set(totals or {})
         channels |= {c for x in exact for c in x.content or {}}
@@ -286,7 +287,7 @@ class _Sequences:
                 if not spans:
                     continue
                 between = [e for e in events[lo + 1:hi]
-                           if isinstance(e, _Lost) and e.content is None]
+                           if isinstance(e, LostStretch) and e.content is None]
                 if len(between) == 1:
                     between[0].credit(cid, spans)
                 elif between:
@@ -298,27 +299,27 @@ class _Sequences:
                     added[hi].credit(cid, spans)
             if totals is None and runs:  # a channel's tail is unknown if anything is lost after
                 for e in events[runs[-1][0] + 1:]:
-                    if isinstance(e, _Lost) and e.content is None:
+                    if isinstance(e, LostStretch) and e.content is None:
                         e.mark_unknown(cid)
-        out: list[_Lost] = []
+        out: list[LostStretch] = []
         for i, e in enumerate(events):
             if i in added:
                 out.append(added[i])
-            if isinstance(e, _Lost):
+            if isinstance(e, LostStretch):
                 out.append(e)
         if len(events) in added:
             out.append(added[len(events)])
         return out
 
-    def _missing(self, lo: int, hi: int, end_byte: int) -> _Lost:
+    def _missing(self, lo: int, hi: int, end_byte: int) -> LostStretch:
         """A stretch for messages missing between kept chunks ``lo`` and ``hi`` (event
         indices) where the file holds no damaged stretch: a chunk is not in the file."""
         before = self.events[lo] if lo >= 0 else None
         after = self.events[hi] if hi < len(self.events) else None
-        at = after.start_byte if isinstance(after, _Kept) else end_byte
+        at = after.start_byte if isinstance(after, KeptChunk) else end_byte
         where = "before the first chunk" if before is None else \
             "after the last chunk" if after is None else "between two intact chunks"
-        return _Lost(at, at, f"messages are missing {where} at byte {at} (a chunk not in "
+        return LostStretch(at, at, f"messages are missing {where} at byte {at} (a chunk not in "
                              "the file: removed, or another chunk written in its place)",
-                     before.last_ns if isinstance(before, _Kept) else None,
-                     after.first_ns if isinstance(after, _Kept) else None)
+                     before.last_ns if isinstance(before, KeptChunk) else None,
+                     after.first_ns if isinstance(after, KeptChunk) else None)

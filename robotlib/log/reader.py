@@ -19,7 +19,7 @@ for the next intact chunk (found by its record structure: opcode, lengths that a
 sequence numbers go back) is not kept. Every chunk carries its own Schema and Channel
 records, so it is read without the others. `Recovery` lists each stretch stepped over, with
 its byte range, the log times around it, and the messages and camera frames it held, and
-each chunk missing between two intact ones (one account, robotlib.log.losses._Sequences,
+each chunk missing between two intact ones (one account, robotlib.log.losses.SequenceAccount,
 from the per-channel sequence numbers the writer gives, and the summary's statistics where
 the summary is intact). A complete file also has its data-section and
 summary CRCs checked, so a changed byte anywhere is noticed: a log is only reported whole when
@@ -45,7 +45,7 @@ from mcap.opcode import Opcode
 from robotlib.common.errors import BadInput
 from robotlib.log import schema as S
 from robotlib.log import topics as T
-from robotlib.log.losses import Recovery, _Kept, _Lost, _Sequences
+from robotlib.log.losses import KeptChunk, LostStretch, Recovery, SequenceAccount
 from robotlib.log.writer import LIBRARY, MAGIC, RESERVED_METADATA
 
 MAX_RECORD_BYTES = 80 * 1024 * 1024  # any one record in the file
@@ -552,7 +552,7 @@ class LogReader:
         records the stretch in between. A chunk that is intact but out of order (its
         messages go back in time or in their sequence numbers) is not kept: its messages
         are counted as lost there, or, if every one was read already, it is reported as a
-        repeat. What is lost is counted once, by `_Sequences`, for every reader.
+        repeat. What is lost is counted once, by `SequenceAccount`, for every reader.
         """
         pos = self._data_start
         problems: list[str] = list(self._head_problems)  # damage that cost no message
@@ -563,9 +563,9 @@ class LogReader:
         counts: dict[int, list[int]] = {}  # channel -> [count, first_ns, last_ns]
         frame_times: list[int] = []
         frame_size: tuple[int, int] | None = None
-        seqs = _Sequences()
+        seqs = SequenceAccount()
         last_seq: dict[int, int] = {}  # channel -> the last sequence number kept
-        lost: list[_Lost] = []
+        lost: list[LostStretch] = []
         stats: dict[int, int] | None = None
         last_ns: int | None = None
         data_end = self._size
@@ -580,7 +580,7 @@ class LogReader:
                     t0, t1 = records[0][1], records[-1][1]  # CRC-checked, unlike the header
                     why = _out_of_order(t0, last_ns, runs or {}, last_seq)
                     if why is not None:
-                        x = _Lost(pos, end, f"the chunk at byte {pos} is intact but {why}",
+                        x = LostStretch(pos, end, f"the chunk at byte {pos} is intact but {why}",
                                   last_ns, content=runs or {})
                         lost.append(x)
                         seqs.lost(x)
@@ -607,7 +607,7 @@ class LogReader:
                     last_ns = t1
                     chunk = ChunkInfo(pos, end, t0, t1, len(records))
                     chunks.append(chunk)
-                    seqs.kept(_Kept(pos, t0, t1, runs or {}))
+                    seqs.kept(KeptChunk(pos, t0, t1, runs or {}))
                     yield chunk, records, parser
                     at, pos = pos, end  # damage in its index starts at its end
                     pos, crc = self._after_index(at, end, parser, body, crc, problems)
@@ -633,7 +633,7 @@ class LogReader:
                 if lost and lost[-1].end_byte == pos and lost[-1].content is None:
                     lost[-1].end_byte = stop  # no good chunk since: one stretch
                 else:
-                    lost.append(_Lost(pos, stop, reason, last_ns))
+                    lost.append(LostStretch(pos, stop, reason, last_ns))
                     seqs.lost(lost[-1])
                 crc = None
                 if nxt is None:

@@ -13,7 +13,7 @@ translation. End sites are named ``<parent>_End``. Reference: M. Meredith and S.
 
 The hierarchy is at most `MAX_DEPTH` joints deep and `MAX_JOINTS` joints large (end sites and
 joints without channels count: each costs a position and a rotation per frame), frames x
-joints and the recording's length are bounded (robotlib.motion._io: MAX_SAMPLES,
+joints and the recording's length are bounded (robotlib.motion.recording_files: MAX_SAMPLES,
 MAX_DURATION_S), all checked before the frames are read: resource bombs are a BadInput.
 
 BVH carries no unit; ``units`` says what its numbers are (centimetres by default, as in most
@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.common.errors import BadInput
-from robotlib.motion._io import MAX_POINTS, check_recording, read_text, unit_scale
+from robotlib.motion.recording_files import MAX_POINTS, check_recording, read_text, unit_scale
 from robotlib.motion.records import PointTrajectories
 
 _CHANNELS = {
@@ -92,7 +92,7 @@ class _Tokens:
 
 
 MAX_DEPTH = 256  # joints nested in one another; a human skeleton has about 10
-MAX_JOINTS = MAX_POINTS  # joints and end sites (robotlib.motion._io says why)
+MAX_JOINTS = MAX_POINTS  # joints and end sites (robotlib.motion.recording_files says why)
 
 
 def _parse_joints(tk: _Tokens, root: str) -> list[_Joint]:

@@ -6,7 +6,7 @@ F-floats) and MIPS/SGI (big-endian IEEE). Around it this module keeps its own on
 BadInput messages and resource limits, checked on the file's claims before the library
 reads any frame:
 
-- a regular file of at most `robotlib.motion._io.MAX_FILE_BYTES`;
+- a regular file of at most `robotlib.motion.recording_files.MAX_FILE_BYTES`;
 - the 512-byte header (the 0x50 key, the parameter block inside the file) and a known
   processor type (84 Intel, 85 DEC, 86 MIPS);
 - at least one point, at most `MAX_POINTS`; frames x points at most `MAX_SAMPLES`, and
@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from robotlib.common.errors import BadInput
-from robotlib.motion._io import MAX_SAMPLES, check_recording, read_bytes, unit_scale
+from robotlib.motion.recording_files import MAX_SAMPLES, check_recording, read_bytes, unit_scale
 from robotlib.motion.records import PointTrajectories
 
 BLOCK = 512

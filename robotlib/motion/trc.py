@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from robotlib.common.errors import BadInput
-from robotlib.motion._io import (
+from robotlib.motion.recording_files import (
     MAX_DURATION_S,
     MAX_POINTS,
     MAX_SAMPLES,
@@ -26,7 +26,7 @@ from robotlib.motion._io import (
 )
 from robotlib.motion.records import PointTrajectories
 
-MAX_MARKERS = MAX_POINTS  # robotlib.motion._io says why
+MAX_MARKERS = MAX_POINTS  # robotlib.motion.recording_files says why
 
 
 def _number(cell: str, what: str, source: str, missing_ok: bool = False) -> float:

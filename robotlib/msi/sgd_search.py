@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from robotlib.common.errors import BadInput
 from robotlib.msi.arm import ArmGeometry, inverse
 from robotlib.msi.controller import ControllerParams, simulate_open_loop_one
-from robotlib.msi.watcher import ScoreParams, WatcherView, _check_observations, discounted_distance
+from robotlib.msi.watcher import ScoreParams, WatcherView, check_observations, discounted_distance
 
 FloatArray = NDArray[np.float64]
 
@@ -69,7 +69,7 @@ def sgd_search(
     rng: np.random.Generator,
 ) -> SgdTrace:
     """Fig. 2.3 over the observations `hand_obs_m` ((n+1, 2), watcher frame, m)."""
-    obs = _check_observations(hand_obs_m)
+    obs = check_observations(hand_obs_m)
     hand_a = view.to_actor(obs)
     theta0 = inverse(geom, hand_a[0])
     width_m, height_m = view.board_size_m

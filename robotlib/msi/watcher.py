@@ -66,7 +66,7 @@ class ScoreParams:
         return np.asarray(self.weight, dtype=float)
 
 
-def _check_observations(hand_obs_m: ArrayLike) -> FloatArray:
+def check_observations(hand_obs_m: ArrayLike) -> FloatArray:
     obs = np.asarray(hand_obs_m, dtype=float)
     if obs.ndim != 2 or obs.shape[1] != 2 or obs.shape[0] < 1:
         raise BadInput(f"observations must have shape (n, 2) with n >= 1, got {obs.shape}")
@@ -127,7 +127,7 @@ def exhaustive_search(
     ----------
     hand_obs_m : (n+1, 2) the actor's hand as the watcher saw it, in the watcher frame (m).
     """
-    obs = _check_observations(hand_obs_m)
+    obs = check_observations(hand_obs_m)
     targets_w = np.asarray(view.targets_m, dtype=float)
     if targets_w.ndim != 2 or targets_w.shape[1] != 2 or len(targets_w) == 0:
         raise BadInput(f"exhaustive search needs targets of shape (K, 2), K >= 1, "

@@ -150,7 +150,7 @@ class SimNao:
                 with self.lock:
                     self._pursue(velocity)
                     backend.max_speed_rad_s = self.fraction * velocity
-                    backend._set_targets(self.commanded)
+                    backend.command(self.commanded)
                 backend.step(TICK_S)
                 self.t_s += TICK_S
                 q = backend.measured()

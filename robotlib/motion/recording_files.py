@@ -1,4 +1,5 @@
-"""Small file helpers shared by the motion readers."""
+"""Bounded reading shared by the motion readers (BVH, C3D, TRC): file size, sample and point
+counts, units."""
 
 from __future__ import annotations
 
