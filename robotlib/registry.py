@@ -1,16 +1,8 @@
 """Variants chosen by name: a small registry per step (perception, inverse model, backend, level)
 of the main job (`robotlib.pipeline`).
 
-A registry maps a name to a factory. Looking up an unknown name is a `BadInput` that lists the
-known ones, so a job's configuration can be checked when it is built, before any work.
-
->>> r = Registry("colour", {"red": 1, "green": 2})
->>> r["green"], r.names
-(2, ('red', 'green'))
->>> r["blue"]
-Traceback (most recent call last):
-...
-robotlib.common.errors.BadInput: unknown colour 'blue'; choose one of red, green
+A `Registry` maps a name to a factory. Looking up an unknown name is a `BadInput` that lists
+the known ones, so a job's configuration can be checked when it is built, before any work.
 """
 
 from __future__ import annotations
@@ -24,7 +16,16 @@ T = TypeVar("T")
 
 
 class Registry(Generic[T]):
-    """Name -> entry, in registration order."""
+    """Name -> entry, in registration order.
+
+    >>> r = Registry("colour", {"red": 1, "green": 2})
+    >>> r["green"], r.names
+    (2, ('red', 'green'))
+    >>> r["blue"]
+    Traceback (most recent call last):
+    ...
+    robotlib.common.errors.BadInput: unknown colour 'blue'; choose one of red, green
+    """
 
     def __init__(self, kind: str, entries: Mapping[str, T] | None = None) -> None:
         self.kind = kind

@@ -2,26 +2,11 @@
 
 A `Publisher` sends perception-log messages (the topics and schemas of `robotlib.log.schema`) to a
 station listening on 127.0.0.1 while the controller runs. It never blocks and never raises for
-the network: `publish` checks and encodes the message, then puts it in a bounded queue and
-returns at once. A background thread connects (and reconnects) to the station and sends. If no
-station is listening, or the station reads too slowly and the queue is full, messages are
-dropped and counted in `stats`; the robot keeps going.
-
-Frame layout (all integers little-endian; see station/PROTOCOL.md for the full contract)::
-
-    0   4  magic  b"IMST"
-    4   1  version (1)
-    5   1  flags (0)
-    6   2  topic length T (uint16)
-    8   4  header length H (uint32)
-    12  4  payload length P (uint32)
-    16  8  log_time_ns (uint64)
-    24  4  CRC-32 of the T + H + P bytes that follow
-    28  T  topic, UTF-8
-    ..  H  header: UTF-8 JSON object (the message; for a camera frame, its header without data)
-    ..  P  payload: the camera frame's raw YUYV bytes (empty for every other topic)
-
-Nothing is pickled; the station never unpickles either.
+the network: `publish` checks and encodes the message (`encode`, whose docstring has the frame
+layout), then puts it in a bounded queue and returns at once. A background thread connects (and
+reconnects) to the station and sends. If no station is listening, or the station reads too
+slowly and the queue is full, messages are dropped and counted in `stats`; the robot keeps
+going. Nothing is pickled; the station never unpickles either.
 """
 
 from __future__ import annotations
@@ -51,7 +36,22 @@ DEFAULT_QUEUE = 256  # messages held while the station is slow
 
 
 def encode(topic: str, message: Mapping[str, Any], log_time_ns: int) -> bytes:
-    """One protocol frame for a checked message; raises BadInput for a message that is wrong."""
+    """One protocol frame for a checked message; raises BadInput for a message that is wrong.
+
+    Frame layout (all integers little-endian; see station/PROTOCOL.md for the full contract)::
+
+        0   4  magic  b"IMST"
+        4   1  version (1)
+        5   1  flags (0)
+        6   2  topic length T (uint16)
+        8   4  header length H (uint32)
+        12  4  payload length P (uint32)
+        16  8  log_time_ns (uint64)
+        24  4  CRC-32 of the T + H + P bytes that follow
+        28  T  topic, UTF-8
+        ..  H  header: UTF-8 JSON object (the message; for a camera frame, its header without data)
+        ..  P  payload: the camera frame's raw YUYV bytes (empty for every other topic)
+    """
     T.topic(topic)
     if not isinstance(log_time_ns, int) or isinstance(log_time_ns, bool) or \
             not 0 <= log_time_ns < 1 << 64:

@@ -1,19 +1,11 @@
 """Real images: label an Aibo ERS-7 frame with seeds, train a colour table, check it on another.
 
-The shared data (../shared/data/images/) holds real ERS-7 camera frames, YUV in the PNG's R, G,
-B channels, and Tekkotsu's CMVision threshold map ``7general.tm`` (a 20-byte header, then a
-16x64x64 uint8 table indexed ``[Y >> 4][U >> 2][V >> 2]``; classes from ``default.col``: 0
-unclassified, 1 unsaturated, 2 green, 3 yellow, 4 orange, 5 pink, 6 blue).
-
-`run` (by default) labels ``test4.png`` (green carpet, orange and blue pyramids, a blue can, a
-yellow banana, a scrap of pink tape) from the seeds in `SEEDS_TEST4` with the labeler's flood
-fill, trains a `ColourTable` (GRNN) on that one frame, classifies a different frame of the same
-scene, ``test3.png`` (``--train test3.png --test test4.png`` reverses the pair, with the seeds
-of `SEEDS_TEST3`; test3 has no yellow), and compares it with Tekkotsu's table per class: for
-each of our classes, of the pixels Tekkotsu gives that colour, the share we give it too
-(recall against Tekkotsu), and of the pixels we give it, the share Tekkotsu agrees with
-(precision). Tekkotsu's table is a reference classifier, not ground truth. The side-by-side
-PNG shows the two frames, the seed mask, our classes and Tekkotsu's.
+The shared data (../shared/data/images/) holds real ERS-7 camera frames (YUV in the PNG's R, G,
+B) and Tekkotsu's CMVision threshold map ``7general.tm`` (`load_tm`). `run` labels one frame
+from seeds with the labeler's flood fill, trains a `ColourTable` (GRNN) on it, classifies
+another frame of the same scene and compares it with Tekkotsu's table per class (`agreement`:
+recall and precision against Tekkotsu, a reference classifier, not ground truth), and draws
+both frames, the seed mask, our classes and Tekkotsu's side by side.
 
     python -m station.aibo_check [--data DIR] [--out PNG] [--json] [--train F --test F]
 """
@@ -79,7 +71,11 @@ SEEDS: dict[str, tuple[Seed, ...]] = {"test4.png": SEEDS_TEST4, "test3.png": SEE
 
 
 def load_tm(path: str | Path) -> NDArray[np.uint8]:
-    """A CMVision ``.tm`` threshold map -> (16, 64, 64) uint8 indexed [Y>>4][U>>2][V>>2]."""
+    """A CMVision ``.tm`` threshold map -> (16, 64, 64) uint8 indexed [Y>>4][U>>2][V>>2].
+
+    The file is a 20-byte header, then the table; Tekkotsu's classes (``default.col``) are 0
+    unclassified, 1 unsaturated, 2 green, 3 yellow, 4 orange, 5 pink, 6 blue.
+    """
     p = Path(path)
     if not p.is_file():
         raise BadInput(f"threshold map not found: {p}")
@@ -152,7 +148,18 @@ def _panel(rgb: NDArray[np.uint8], caption: str) -> NDArray[np.uint8]:
 def run(data_dir: str | Path = DEFAULT_DATA, out_png: str | Path | None = None,
         seed: int = 0, train_frame: str = TRAIN_FRAME, test_frame: str = TEST_FRAME
         ) -> CheckResult:
-    """Label, train, classify, compare (module docstring); write the PNG if ``out_png``."""
+    """Label, train, classify, compare (module docstring); write the PNG if ``out_png``.
+
+    `run` (by default) labels ``test4.png`` (green carpet, orange and blue pyramids, a blue can, a
+    yellow banana, a scrap of pink tape) from the seeds in `SEEDS_TEST4` with the labeler's flood
+    fill, trains a `ColourTable` (GRNN) on that one frame, classifies a different frame of the same
+    scene, ``test3.png`` (``--train test3.png --test test4.png`` reverses the pair, with the seeds
+    of `SEEDS_TEST3`; test3 has no yellow), and compares it with Tekkotsu's table per class: for
+    each of our classes, of the pixels Tekkotsu gives that colour, the share we give it too (recall
+    against Tekkotsu), and of the pixels we give it, the share Tekkotsu agrees with (precision).
+    Tekkotsu's table is a reference classifier, not ground truth. The side-by-side PNG shows the
+    two frames, the seed mask, our classes and Tekkotsu's.
+    """
     if train_frame not in SEEDS:
         raise BadInput(f"there are seeds for {', '.join(SEEDS)}, not {train_frame!r}")
     if train_frame == test_frame:

@@ -1,33 +1,10 @@
 """The station's HTTP front: who may talk to it, what a request may carry, and the server.
 
 Only the station's own page may drive it (DESIGN.md §11; station/server.py has the endpoints):
-
-- **Host.** Every request's Host header must name a loopback host (``127.0.0.1``, ``localhost``,
-  ``::1``) or the bound address, with the served port if it gives one; anything else is 403.
-  This stops DNS rebinding: a page of another site whose name resolves to 127.0.0.1 sends its
-  own name as the Host. When bound to a wildcard address (``0.0.0.0``, ``::``) any IP-address
-  literal is accepted too (a literal cannot be rebound), but still no other name.
-- **Origin.** A state-changing request (POST) with an ``Origin`` header must come from the
-  station's own origin, and one with ``Sec-Fetch-Site`` must say ``same-origin`` or ``none``;
-  else 403. A client that sends neither (curl, a script) is let in: it is already on the machine.
-- **Content type.** A POST must say ``Content-Type: application/json``. A browser can send a
-  cross-site form without a CORS preflight only as a form or text type; the station answers no
-  preflight, so no other site can post JSON to it.
-- **JSON.** Bodies are at most `MAX_BODY_BYTES`, nested at most `MAX_JSON_DEPTH` deep, and
-  hold finite numbers only (``NaN``, ``Infinity`` and overflowing literals such as ``1e400`` are
-  rejected); `dumps` refuses to emit anything else, so the station never serves invalid JSON.
-
-The server is `waitress` (a maintained pure-Python WSGI server): one I/O thread multiplexes
-every connection with ``poll`` and reads each request completely before a worker thread sees it,
-so idle, half-open or slow clients cost a file descriptor, never a thread. Bounds:
-`HTTP_THREADS` workers, `CONNECTION_LIMIT` open connections (beyond it new ones wait in the
-listen backlog of `BACKLOG`), `CHANNEL_TIMEOUT_S` of silence closes a connection, request
-bodies over `MAX_BODY_BYTES` get 413 from the server before the application runs. A request
-must arrive whole within `REQUEST_DEADLINE_S` of its first byte: a client that trickles a byte
-every few seconds (never silent for `CHANNEL_TIMEOUT_S`) is closed then, so slow senders cannot
-hold connections open for ever. Waiting
-connections are accepted in batches (`ACCEPT_BATCH`), not one per turn of the poll loop. A client
-that goes away mid-answer is dropped quietly.
+`HostPolicy` checks each request's Host, Origin and content type (403 otherwise), `loads` and
+`dumps` bound and check its JSON both ways, and `HttpServer` serves a WSGI app with waitress
+within fixed bounds (threads, connections, silence, a request's deadline). The rules in full
+are in the docstrings of `HostPolicy` and `HttpServer`.
 """
 
 from __future__ import annotations
@@ -97,7 +74,25 @@ def split_host(header: str) -> tuple[str, int | None]:
 
 
 class HostPolicy:
-    """Which Host headers and Origins are the station's own (see the module docstring)."""
+    """Which Host headers and Origins are the station's own, and what a request may carry.
+
+    - **Host.** Every request's Host header must name a loopback host (``127.0.0.1``,
+      ``localhost``, ``::1``) or the bound address, with the served port if it gives one; anything
+      else is 403. This stops DNS rebinding: a page of another site whose name resolves to
+      127.0.0.1 sends its own name as the Host. When bound to a wildcard address (``0.0.0.0``,
+      ``::``) any IP-address literal is accepted too (a literal cannot be rebound), but still no
+      other name.
+    - **Origin.** A state-changing request (POST) with an ``Origin`` header must come from the
+      station's own origin, and one with ``Sec-Fetch-Site`` must say ``same-origin`` or ``none``;
+      else 403. A client that sends neither (curl, a script) is let in: it is already on the
+      machine.
+    - **Content type.** A POST must say ``Content-Type: application/json``. A browser can send a
+      cross-site form without a CORS preflight only as a form or text type; the station answers no
+      preflight, so no other site can post JSON to it.
+    - **JSON.** Bodies are at most `MAX_BODY_BYTES`, nested at most `MAX_JSON_DEPTH` deep, and hold
+      finite numbers only (``NaN``, ``Infinity`` and overflowing literals such as ``1e400`` are
+      rejected); `dumps` refuses to emit anything else, so the station never serves invalid JSON.
+    """
 
     def __init__(self, bind: str, port: int) -> None:
         self.bind, self.port = bind, port
@@ -206,7 +201,19 @@ def _raise_fd_limit(wanted: int) -> None:
 
 
 class HttpServer:
-    """A waitress server for a WSGI app on ``bind:port`` (port 0: any free one)."""
+    """A waitress server for a WSGI app on ``bind:port`` (port 0: any free one).
+
+    The server is `waitress` (a maintained pure-Python WSGI server): one I/O thread multiplexes
+    every connection with ``poll`` and reads each request completely before a worker thread sees
+    it, so idle, half-open or slow clients cost a file descriptor, never a thread. Bounds:
+    `HTTP_THREADS` workers, `CONNECTION_LIMIT` open connections (beyond it new ones wait in the
+    listen backlog of `BACKLOG`), `CHANNEL_TIMEOUT_S` of silence closes a connection, request
+    bodies over `MAX_BODY_BYTES` get 413 from the server before the application runs. A request
+    must arrive whole within `REQUEST_DEADLINE_S` of its first byte: a client that trickles a byte
+    every few seconds (never silent for `CHANNEL_TIMEOUT_S`) is closed then, so slow senders cannot
+    hold connections open for ever. Waiting connections are accepted in batches (`ACCEPT_BATCH`),
+    not one per turn of the poll loop. A client that goes away mid-answer is dropped quietly.
+    """
 
     def __init__(self, app: WsgiApp, port: int, bind: str, threads: int = HTTP_THREADS,
                  connection_limit: int = CONNECTION_LIMIT,

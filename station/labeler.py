@@ -1,19 +1,12 @@
 """The labeler: label masks from a few seed clicks, and colour-table training sets from masks.
 
 Thesis §4.3 (Cerberus's labeler trained the colour table). A user marks a few seed points on an
-image, each with a colour class; each seed is flood-filled (``cv2.floodFill``, 8-connected,
-fixed range: a pixel joins when each of its Y, U, V differs from the seed's by at most
-``tolerance``) into a region of that class. Pixels no seed reaches stay 0 ("none", unlabelled).
-Later seeds overwrite earlier ones where regions overlap. The mask is a PNG holding one class
-index per pixel (`vision.labels.save_mask`).
-
-Images are read as YUV422 frames (`read_image`): a ``.yuv`` raw YUYV file needs its size, and
-a PNG/JPEG is either ordinary RGB (converted with `vision.frame.rgb_to_frame`) or, with
-``yuv_png=True``, YUV stored in the R, G, B channels as the Aibo frames of the shared data are.
-
-Colour classes come from a JSON file (`load_classes`): ``[{"name": "none", "display_rgb":
-[128, 128, 128]}, {"name": "green", "display_rgb": [0, 200, 0]}, ...]`` (or ``{"classes":
-[...]}``); class 0 must be "none". The default is the thesis's six plus none.
+image, each with a colour class; `seed_mask` flood-fills each seed into a region of that class
+(its docstring has the rule); pixels no seed reaches stay 0 ("none"). The mask is a PNG holding
+one class index per pixel (`vision.labels.save_mask`). Images are read as YUV422 frames
+(`read_image`: raw ``.yuv`` with its size, RGB PNG/JPEG, or YUV stored in a PNG's R, G, B as
+the Aibo frames of the shared data); colour classes come from a JSON file (`load_classes`),
+the default the thesis's six plus none.
 """
 
 from __future__ import annotations
@@ -63,7 +56,14 @@ def parse_seed(text: str) -> Seed:
 
 def seed_mask(frame: YUV422Frame, seeds: Sequence[Seed], classes: Sequence[ColourClass],
               tolerance: int = DEFAULT_TOLERANCE) -> NDArray[np.uint8]:
-    """The label mask (H, W) uint8 grown from ``seeds`` (see the module docstring)."""
+    """The label mask (H, W) uint8 grown from ``seeds``.
+
+    Each seed is flood-filled (``cv2.floodFill``, 8-connected, fixed
+    range: a pixel joins when each of its Y, U, V differs from the seed's by at most ``tolerance``)
+    into a region of that class. Pixels no seed reaches stay 0 ("none", unlabelled). Later seeds
+    overwrite earlier ones where regions overlap. The mask is a PNG holding one class index per
+    pixel (`vision.labels.save_mask`).
+    """
     if not 0 <= tolerance <= 255:
         raise BadInput(f"tolerance must be in 0..255 YUV code values, got {tolerance}")
     names = [c.name for c in classes]

@@ -1,29 +1,13 @@
 """The station's local web page: live plugin views with play / pause / step, and the labeler.
 
-A WSGI application (`StationApp`) served by `station.http.HttpServer` (waitress) on 127.0.0.1
-(another address only if the caller passes one, with a loud warning). Only the station's own
-page may drive it: the Host, Origin and content-type checks, body limits and strict JSON are in
-`station.http`; a refused request gets 403 and changes nothing. A pump thread polls the
-`Player` every ``tick_s`` and routes the due messages through the `PluginHost`; the page
-(station/page.py) polls ``/api/state`` and reloads a view's PNG when the state's ``version``
-changed. Endpoints (JSON unless said):
-
-- ``GET /`` the page; ``GET /api/state`` playback, counts and the live stream's statistics;
-- ``GET /api/view/NAME.png`` a plugin's current view (PNG), ``GET /api/text/NAME`` its text;
-- ``POST /api/control`` ``{"action": "play" | "pause" | "step", "speed": S}``, or
-  ``{"action": "seek", "frame": K}`` / ``{"action": "seek", "t_s": T}`` (a log only: every
-  view then shows the state at frame K, or at T seconds from the log start);
-- ``GET /api/label/classes``; ``GET /api/label/image.png`` the image being labelled (the
-  latest camera frame when grabbed, or the ``--label-image`` file);
-  ``POST /api/label/grab`` take the latest camera frame;
-  ``POST /api/label/mask`` ``{"seeds": [[x, y, "class"], ...], "tolerance": T}`` -> PNG preview;
-  ``POST /api/label/save`` the same plus ``"name"`` -> writes NAME.png (mask) and
-  NAME_image.png (the image, RGB) into the label folder, answers the class counts; a name
-  already saved is refused (400) unless ``"overwrite": true``.
-
-Request bodies are at most `MAX_BODY_BYTES` (413 beyond), seeds at most `MAX_SEEDS`; anything
-malformed gets a 4xx with a one-line JSON error (``{"error": ...}``), a bug a 500 with one line on
-stderr. The server never evaluates or unpickles anything.
+A WSGI application (`StationApp`, whose docstring lists the endpoints) served by
+`station.http.HttpServer` (waitress) on 127.0.0.1 (another address only if the caller passes
+one, with a loud warning). Only the station's own page may drive it (`station.http`); a refused
+request gets 403 and changes nothing. A pump thread polls the `Player` every ``tick_s`` and
+routes the due messages through the `PluginHost`; the page (station/page.py) polls
+``/api/state`` and reloads a view's PNG when the state's ``version`` changed. Anything
+malformed gets a 4xx with a one-line JSON error, a bug a 500 with one line on stderr; nothing
+is evaluated or unpickled.
 """
 
 from __future__ import annotations
@@ -311,7 +295,22 @@ class Station:
 
 class StationApp:
     """The WSGI application of the page and its API (endpoints in the module docstring);
-    every request passes the checks of `station.http` first."""
+    every request passes the checks of `station.http` first.
+
+    Endpoints (JSON unless said):
+
+    - ``GET /`` the page; ``GET /api/state`` playback, counts and the live stream's statistics;
+    - ``GET /api/view/NAME.png`` a plugin's current view (PNG), ``GET /api/text/NAME`` its text;
+    - ``POST /api/control`` ``{"action": "play" | "pause" | "step", "speed": S}``, or ``{"action":
+      "seek", "frame": K}`` / ``{"action": "seek", "t_s": T}`` (a log only: every view then shows
+      the state at frame K, or at T seconds from the log start);
+    - ``GET /api/label/classes``; ``GET /api/label/image.png`` the image being labelled (the latest
+      camera frame when grabbed, or the ``--label-image`` file); ``POST /api/label/grab`` take the
+      latest camera frame; ``POST /api/label/mask`` ``{"seeds": [[x, y, "class"], ...],
+      "tolerance": T}`` -> PNG preview; ``POST /api/label/save`` the same plus ``"name"`` -> writes
+      NAME.png (mask) and NAME_image.png (the image, RGB) into the label folder, answers the class
+      counts; a name already saved is refused (400) unless ``"overwrite": true``.
+    """
 
     def __init__(self, station: Station, policy: HostPolicy) -> None:
         self.station, self.policy = station, policy

@@ -1,18 +1,12 @@
 """Station sources: time-ordered messages from a perception log or from the live stream.
 
-- `LogSource` reads a log (`robotlib.log.LogReader`; a damaged log is served up to its damage,
-  and `recovery` says where it stopped).
-- `paced` replays any message iterator at recorded speed (times a factor), or as fast as
-  possible (``speed=None``); the clock and the wait are injectable, so tests never sleep.
-- `Player` is the interactive front: play, pause, step one camera frame, speed; the web page
-  drives it. It works over a log and over the live stream.
-- `LiveSource` listens on 127.0.0.1 (another address only when the caller passes one) for the
-  framed protocol of station/PROTOCOL.md, sent by `robotlib.stream.Publisher`. Each connection
-  has a reader thread and its own `StreamDecoder`; bad frames are counted and skipped, never
-  fatal. At most ``max_connections`` are open; a slot is kept for real publishers (connections
-  that never send a valid frame time out and are displaced by newcomers). Decoded messages wait
-  in a bounded queue; when the station's consumer is slower than the stream the oldest are
-  dropped and counted.
+`LogSource` reads a log (a damaged log is served up to its damage, and `recovery` says where it
+stopped); `paced` replays any message iterator at recorded speed (times a factor) or as fast as
+possible, with an injectable clock so that tests never sleep; `Player` is the interactive front
+the web page drives (play, pause, step one camera frame, speed), over a log or the live stream;
+`LiveSource` listens on 127.0.0.1 for the framed protocol of station/PROTOCOL.md sent by
+`robotlib.stream.Publisher`: bad frames are counted and skipped, connections and the queue are
+bounded (its docstring says how), and the oldest messages are dropped when the station is slow.
 """
 
 from __future__ import annotations
@@ -281,6 +275,10 @@ class LiveSource:
     (bytes that never make a frame do not count), and while the slots are full a newcomer
     displaces the oldest such connection. So idle or trickling sockets can never lock a real
     publisher out; only when every slot holds a publisher is a newcomer refused.
+
+    Each connection has a reader thread and its own `StreamDecoder`; bad frames are counted and
+    skipped, never fatal. Decoded messages wait in a bounded queue; when the station's consumer
+    is slower than the stream the oldest are dropped and counted.
     """
 
     def __init__(self, port: int = 0, bind: str = LOOPBACK, max_connections: int = 8,

@@ -1,29 +1,12 @@
 """The station's timeline over a log: positions, frames, and the state at a position.
 
 A *position* is an absolute log time (ns); the state at a position is what the plugins show
-after consuming every message with ``log time <= position``. Positions are chosen so that a
-frame is always shown whole, with its blobs, markers and stick figure:
-
-- **frame k** (0-based, in the log's order) is the end of its step: just before frame k+1, or
-  the end of the log for the last frame. It is where stepping k+1 times from the start lands.
-- **time t** (seconds from the log start) snaps to the end of the step of the frame shown at
-  t, the last frame at or before t. In the last frame's step (e.g. a run's execution, logged
-  after the last frame) it is t itself, but at least one frame period after that frame.
-
-`seek` puts freshly made plugins (`PluginHost.reset`) into the state at a position by replaying
-every message of their topics from the log start up to it (`state_messages`). A plugin needs
-no seek code of its own, and its view after a seek is exactly its view after playing there.
-`Seeker` (what the page uses) adds keyframes: while it replays it keeps copies of the plugins
-every 2 s of log time (at most 32, spread over the log), and a later seek starts from the
-nearest one before its position. Measured with the five default plugins: on ``logs/circle.mcap``
-40 random seeks take a median of 15 ms (worst 29 ms); on a 60 s noisy log (91 MB, 900 frames)
-the first seek to the end takes 1.8 s, and after it 40 random seeks a median of 34 ms (worst
-86 ms), where replaying from the start took up to 2.6 s.
-
-Handing the plugins that show only the latest frame just that frame was tried too, and was no
-faster: the cost is the chunks' decompression and the records' checks, which frames and
-records share, and the plugins' own work (the robot's forward model now runs when a view is
-drawn, not per joint state)."""
+after consuming every message with ``log time <= position``, chosen so that a frame is always
+shown whole (`Timeline` says where frame k and time t fall). `seek` puts freshly made plugins
+into the state at a position by replaying every message of their topics from the log start, so
+a plugin needs no seek code of its own; `Seeker` (what the page uses) keeps keyframes on the
+way so that a later seek starts from the nearest one. Its speed is in the README.
+"""
 
 from __future__ import annotations
 
@@ -46,7 +29,14 @@ MAX_TIME_S = (2**63 - 1) / 1e9
 
 @dataclass(frozen=True)
 class Timeline:
-    """The frame times and extent of a log (absolute ns)."""
+    """The frame times and extent of a log (absolute ns).
+
+    - **frame k** (0-based, in the log's order) is the end of its step: just before frame k+1, or
+      the end of the log for the last frame. It is where stepping k+1 times from the start lands.
+    - **time t** (seconds from the log start) snaps to the end of the step of the frame shown at t,
+      the last frame at or before t. In the last frame's step (e.g. a run's execution, logged after
+      the last frame) it is t itself, but at least one frame period after that frame.
+    """
 
     start_ns: int
     end_ns: int

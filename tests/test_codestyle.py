@@ -1,5 +1,7 @@
-"""Style that never drifts: ruff and mypy over the whole project, inside the test suite."""
+"""Style that never drifts: ruff and mypy over the whole project, inside the test suite, and
+module docstrings short enough to read."""
 
+import ast
 import shutil
 import subprocess
 import sys
@@ -29,3 +31,55 @@ def test_mypy_is_clean():
     proc = subprocess.run([_tool("mypy")], cwd=ROOT, capture_output=True, text=True,
                           timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+#: A module's docstring says what it is for and how to use it, in a few lines; the detail lives
+#: with the function or class it describes, measured figures in the README.
+MAX_MODULE_DOCSTRING_LINES = 12
+#: Modules whose owners are trimming their docstrings at the same time (the pipeline, gesture,
+#: fuzzy and plugin modules, the evaluation's labels and summary, the station's demo): this
+#: list is emptied when their work is merged.
+PENDING_DOCSTRINGS = {
+    "robotlib/evaluate/labels.py", "robotlib/evaluate/summary.py",
+    "robotlib/fuzzy/experiment.py", "robotlib/fuzzy/learning.py",
+    "robotlib/fuzzy/membership.py", "robotlib/fuzzy/perception.py", "robotlib/fuzzy/scenes.py",
+    "robotlib/fuzzy/series.py",
+    "robotlib/gesture/__init__.py", "robotlib/gesture/evaluate.py",
+    "robotlib/gesture/models.py", "robotlib/gesture/pieces.py", "robotlib/gesture/plane.py",
+    "robotlib/gesture/reach.py", "robotlib/gesture/read.py", "robotlib/gesture/segment.py",
+    "robotlib/pipeline/__init__.py", "robotlib/pipeline/drawing.py",
+    "robotlib/pipeline/goal.py", "robotlib/pipeline/live.py", "robotlib/pipeline/markers.py",
+    "robotlib/pipeline/metrics.py", "robotlib/pipeline/pen_plan.py",
+    "robotlib/pipeline/pen_reach.py", "robotlib/pipeline/stick_figure.py",
+    "station/demo.py",
+    "station/plugins/__init__.py", "station/plugins/imitation.py",
+}
+
+
+def docstring_lines(source: str) -> int:
+    """How many lines a module's docstring takes (0: none)."""
+    doc = ast.get_docstring(ast.parse(source), clean=False)
+    return len(doc.splitlines()) if doc else 0
+
+
+def long_docstrings(root: Path) -> dict[str, int]:
+    return {p.relative_to(root).as_posix(): n
+            for pkg in ("robotlib", "vision", "station", "sim_models", "tools")
+            for p in sorted((root / pkg).rglob("*.py"))
+            if (n := docstring_lines(p.read_text())) > MAX_MODULE_DOCSTRING_LINES}
+
+
+def test_module_docstrings_are_short():
+    long = long_docstrings(ROOT)
+    assert sorted(set(long) - PENDING_DOCSTRINGS) == []
+    assert sorted(PENDING_DOCSTRINGS - set(long)) == [], "trimmed: drop them from the list"
+
+
+def test_the_docstring_check_counts_lines(tmp_path):
+    lines = "\n".join(f"line {i}" for i in range(13))
+    (tmp_path / "robotlib").mkdir()
+    (tmp_path / "robotlib" / "long.py").write_text(f'"""{lines}\n"""\nX = 1\n')
+    (tmp_path / "robotlib" / "short.py").write_text('"""One line.\n\nAnd a use.\n"""\n')
+    (tmp_path / "robotlib" / "none.py").write_text("X = 1\n")
+    assert long_docstrings(tmp_path) == {"robotlib/long.py": 13}
+    assert docstring_lines('"""A.\n\nB.\n"""') == 3

@@ -1,18 +1,10 @@
 """Reading trained artefacts (``.npz`` of arrays plus JSON metadata) from untrusted files.
 
 Used by the colour-table file (vision.table_file) and the inverse-model file
-(robotlib.inverse.nets_file). Every problem is a `BadInput` naming the file, never another
-exception, and no claim in the file is trusted before it is checked against a limit:
-
-- the file is a regular file of at most ``max_file_bytes``;
-- the zip directory holds at most ``max_arrays`` members, each a ``.npy`` whose declared size
-  is at most ``max_array_bytes`` (a zip member is never read past its declared size, so a
-  deflate bomb cannot grow beyond it);
-- each ``.npy`` header (parsed by numpy's own, size-limited header reader) must describe a
-  plain numeric array (no objects, so nothing can be unpickled) whose size is exactly the
-  member's data: a header claiming a huge array is refused before anything is allocated;
-- JSON metadata is at most `MAX_JSON_BYTES`, nested at most `MAX_JSON_DEPTH` deep, and holds
-  no NaN or Infinity (neither as a constant nor as an overflowing literal like ``1e400``).
+(robotlib.inverse.nets_file): `load_npz` reads the arrays, `parse_json` and `read_metadata`
+the metadata, `finite_int` and `finite_float` its numbers. Every problem is a `BadInput`
+naming the file, never another exception, and no claim in the file is trusted before it is
+checked against a limit (`load_npz` and `parse_json` list them).
 """
 
 from __future__ import annotations
@@ -54,7 +46,18 @@ def read_limited(path: str | os.PathLike[str], what: str, max_bytes: int) -> byt
 
 def load_npz(path: str | os.PathLike[str], what: str, *, max_file_bytes: int,
              max_array_bytes: int, max_arrays: int) -> dict[str, NDArray[Any]]:
-    """The arrays of an ``.npz`` file, every claim checked first (see the module docstring)."""
+    """The arrays of an ``.npz`` file, every claim checked first (BadInput naming the file).
+
+    Limits, each checked before anything is read or allocated:
+
+    - the file is a regular file of at most ``max_file_bytes``;
+    - the zip directory holds at most ``max_arrays`` members, each a ``.npy`` whose declared size
+      is at most ``max_array_bytes`` (a zip member is never read past its declared size, so a
+      deflate bomb cannot grow beyond it);
+    - each ``.npy`` header (parsed by numpy's own, size-limited header reader) must describe a
+      plain numeric array (no objects, so nothing can be unpickled) whose size is exactly the
+      member's data: a header claiming a huge array is refused before anything is allocated.
+    """
     p = Path(path)
     raw = read_limited(p, what, max_file_bytes)
     try:
@@ -139,7 +142,11 @@ def _depth(obj: Any, limit: int) -> int:
 
 
 def parse_json(data: bytes, where: str) -> Any:
-    """Parse untrusted JSON metadata: size, depth and finiteness checked (BadInput)."""
+    """Parse untrusted JSON metadata: size, depth and finiteness checked (BadInput).
+
+    At most `MAX_JSON_BYTES`, nested at most `MAX_JSON_DEPTH` deep, and no NaN or Infinity
+    (neither as a constant nor as an overflowing literal like ``1e400``).
+    """
     if len(data) > MAX_JSON_BYTES:
         raise BadInput(f"{where}: metadata of {len(data)} bytes (limit {MAX_JSON_BYTES})")
     try:
@@ -188,8 +195,9 @@ def read_metadata(arrays: dict[str, NDArray[Any]], key: str, path: Path, what: s
     """The JSON object an artefact keeps as bytes in ``arrays[key]``, checked to be of
     ``file_format`` and ``version`` (BadInput naming ``path`` and ``what`` otherwise;
     ``remedy`` says what to do about another version)."""
+    a_what = f"{'an' if what[:1] in 'aeiou' else 'a'} {what} file"
     if key not in arrays:
-        raise BadInput(f"{path}: not a {what} file (no metadata)")
+        raise BadInput(f"{path}: not {a_what} (no metadata)")
     raw = arrays[key]
     if raw.dtype != np.uint8 or raw.ndim != 1:
         raise BadInput(f"{path}: corrupt {what} metadata (not a byte string)")
@@ -197,7 +205,7 @@ def read_metadata(arrays: dict[str, NDArray[Any]], key: str, path: Path, what: s
     if not isinstance(meta, dict):
         raise BadInput(f"{path}: corrupt {what} metadata (not an object)")
     if meta.get("format") != file_format:
-        raise BadInput(f"{path}: not a {what} file (format {meta.get('format')!r})")
+        raise BadInput(f"{path}: not {a_what} (format {meta.get('format')!r})")
     if meta.get("format_version") != version:
         raise BadInput(f"{path}: {what} format version {meta.get('format_version')!r}, this "
                        f"program reads version {version}; {remedy}")

@@ -1,18 +1,12 @@
 """Blobs: 8-connected components of one colour class, each approximated by an ellipse.
 
-Thesis §4.3, Fig. 4.6; DESIGN.md §6. Components come from ``cv2.connectedComponentsWithStats``
-on a per-class mask (only of the classes asked for, only inside the bounding box of that class's
-pixels); inside tracked windows `vision.lookup` labels them by runs instead, with the same
-components and the same raw moments, and `ellipse_from_moments` turns both into the same
-numbers. The ellipse comes from the component's
-second central moments (computed only inside its bounding box): with covariance eigenvalues
-l1 >= l2, the ellipse of the same second moments has semi-axes 2*sqrt(l1) and 2*sqrt(l2), so
-``major_axis_px = 4*sqrt(l1)`` and ``minor_axis_px = 4*sqrt(l2)`` are full axis lengths. A
-filled ellipse of axes (2a, 2b) gives back (2a, 2b).
-
-Pixel convention as in `vision.camera`: the centre of pixel (column i, row j) is (u, v) = (i, j).
-``orientation_rad`` is the major axis's angle from +u, counter-clockwise as seen on the screen
-(the thesis's ``atan2(-dv, du)`` convention), in (-pi/2, pi/2].
+Thesis §4.3, Fig. 4.6; DESIGN.md §6. `find_blobs` takes components from
+``cv2.connectedComponentsWithStats`` on a per-class mask (only inside the bounding box of that
+class's pixels); inside tracked windows `vision.lookup` labels them by runs instead, with the
+same raw moments, and `ellipse_from_moments` turns both into the same numbers (its docstring
+has the ellipse). Pixel convention as in `vision.camera`: the centre of pixel (column i, row j)
+is (u, v) = (i, j); ``Blob.orientation_rad`` is the major axis's angle from +u,
+counter-clockwise as seen on the screen, in (-pi/2, pi/2].
 """
 
 from __future__ import annotations
@@ -73,7 +67,13 @@ def central_moments(m00: float, m10: float, m01: float, m20: float, m11: float, 
 def ellipse_from_moments(m00: float, m10: float, m01: float, mu20: float, mu11: float,
                          mu02: float) -> tuple[float, float, float, float, float, int]:
     """(u, v, orientation_rad, major_px, minor_px, area) from a region's moments (see the
-    module doc); u, v about the moments' origin."""
+    module doc); u, v about the moments' origin.
+
+    The ellipse comes from the component's second central moments (computed only inside its
+    bounding box): with covariance eigenvalues l1 >= l2, the ellipse of the same second moments has
+    semi-axes 2*sqrt(l1) and 2*sqrt(l2), so ``major_axis_px = 4*sqrt(l1)`` and ``minor_axis_px =
+    4*sqrt(l2)`` are full axis lengths. A filled ellipse of axes (2a, 2b) gives back (2a, 2b).
+    """
     area = m00
     if area <= 0:
         raise BadInput("an ellipse needs at least one pixel")

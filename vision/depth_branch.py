@@ -2,20 +2,10 @@
 perspective method (`vision.perspective`), thesis Fig. 4.15's ambiguity.
 
 Each segment's far end lies on a ray at a known distance from its parent, so it has two
-candidate positions, the near and the far root. Which one the arm is on (its *branch*) is tracked
-per segment:
-
-- temporal continuity: the arm can change branch only where the two roots meet (the segment
-  perpendicular to the line of sight), so the switch probability is
-  ``0.5 * exp(-sep^2 / (2 switch_scale_deg^2))`` (+1e-4), with sep the angle between the two
-  candidate directions;
-- blob-area cue: a marker nearer the camera looks bigger, area ~ 1/range^2 relative to
-  registration; the evidence is Gaussian in ln(area) with the spread seen over the
-  registration frames;
-- a weak tie-breaker: closeness to the direction extrapolated from the last two frames
-  (``motion_scale_deg``).
-
-Evidence accumulates over frames, so a noisy area in one frame does not flip the branch.
+candidate positions, the near and the far root. Which one the arm is on (its *branch*) is
+tracked per segment by `branch_step`, from temporal continuity, the blob-area cue and a weak
+motion tie-breaker (`BranchModel` has the model); evidence accumulates over frames, so a noisy
+area in one frame does not flip the branch.
 """
 
 from __future__ import annotations
@@ -42,7 +32,19 @@ def angle_deg(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:  # pragm
 
 @dataclass(frozen=True)
 class BranchModel:
-    """The filter's parameters (see the module doc)."""
+    """The filter's parameters (see the module doc).
+
+    The evidence:
+
+    - temporal continuity: the arm can change branch only where the two roots meet (the segment
+      perpendicular to the line of sight), so the switch probability is ``0.5 * exp(-sep^2 / (2
+      switch_scale_deg^2))`` (+1e-4), with sep the angle between the two candidate directions;
+    - blob-area cue: a marker nearer the camera looks bigger, area ~ 1/range^2 relative to
+      registration; the evidence is Gaussian in ln(area) with the spread seen over the registration
+      frames;
+    - a weak tie-breaker: closeness to the direction extrapolated from the last two frames
+      (``motion_scale_deg``).
+    """
 
     switch_scale_deg: float = 10.0
     area_weight: float = 1.0  # 0 disables the area cue

@@ -2,23 +2,11 @@
 
 Both start with a **registration**: the mean of the first ``n_register`` (10) frames in which the
 demonstrator holds the arm stretched out in the image plane, q = 0 (thesis Fig. 4.13, errata in
-DESIGN.md §9). Then each frame's markers give a stick figure, or None with the reason.
-
-The methods are subclasses of `StickFigureEstimator`, one per module:
-
-- `vision.orthographic.OrthographicEstimator`: the thesis's (§4.6.1, eqs. 4.1-4.6 corrected);
-- `vision.perspective.PerspectiveEstimator`: ours, through the camera model, with the depth
-  ambiguity resolved by `vision.depth_branch`.
-
-Status strings returned with each frame:
-
-- ``"ok"``;
-- flags joined by ``"+"`` when the figure is usable but qualified: ``"ray_missed"``
-  (perspective: closest point used), ``"clipped"`` (thesis: L > Lmax, so q was clipped to 0),
-  ``"touching"`` (two marker discs touch in the image, so one may be partly hidden:
-  `Markers.touching`), e.g. ``"clipped+touching"``;
-- ``"missing"`` or ``"ambiguous"`` with figure None: a marker is not known (the detail is in
-  `Markers.describe`).
+DESIGN.md §9). Then each frame's markers give a stick figure, or None with the reason. The
+methods are subclasses of `StickFigureEstimator` (its docstring lists the status strings), one
+per module: `vision.orthographic.OrthographicEstimator`, the thesis's (§4.6.1, eqs. 4.1-4.6
+corrected), and `vision.perspective.PerspectiveEstimator`, ours, through the camera model, with
+the depth ambiguity resolved by `vision.depth_branch`.
 """
 
 from __future__ import annotations
@@ -102,6 +90,16 @@ class StickFigureEstimator(ABC):
     min_log_area_sd : float
         Floor of the ln(area) spread recorded at registration (used by the perspective
         method's area cue).
+
+    Status strings returned with each frame:
+
+    - ``"ok"``;
+    - flags joined by ``"+"`` when the figure is usable but qualified: ``"ray_missed"``
+      (perspective: closest point used), ``"clipped"`` (thesis: L > Lmax, so q was clipped to 0),
+      ``"touching"`` (two marker discs touch in the image, so one may be partly hidden:
+      `Markers.touching`), e.g. ``"clipped+touching"``;
+    - ``"missing"`` or ``"ambiguous"`` with figure None: a marker is not known (the detail is in
+      `Markers.describe`).
     """
 
     method: ClassVar[str]

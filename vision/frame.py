@@ -1,18 +1,12 @@
 """Camera frames in YUV422 (YUYV byte order), conversions from and to RGB, and sensor noise.
 
 A frame is what the robot's camera delivers (DESIGN.md §6): per pair of pixels four bytes
-``Y0 U Y1 V``, the two pixels sharing one chroma sample (4:2:2). We hold it as a uint8 array of
-shape (H, W, 2): channel 0 is Y of every pixel, channel 1 is U at even columns and V at odd
-columns. Flattened in C order, that array *is* the YUYV byte stream.
-
-Colour conversion: ITU-R BT.601 luma/chroma weights in **full range** (the JPEG/JFIF variant:
-Y, U, V all in 0..255, U and V centred on 128), the weights of OpenCV's ``COLOR_RGB2YCrCb``.
-(Whether a real camera delivers full or studio range 16..235 is a property of its driver; a
-colour table trained on that camera's own frames absorbs either.) Chroma is subsampled by
-averaging each pixel pair.
-
-Known camera resolutions (width x height): Nao top camera 320x240, Aibo ERS-210 176x144,
-Aibo ERS-7 208x160 (DESIGN.md §5). Any even width works.
+``Y0 U Y1 V``, the two pixels sharing one chroma sample (4:2:2). `YUV422Frame` holds it as a
+uint8 array of shape (H, W, 2) that, flattened in C order, *is* the YUYV byte stream.
+`rgb_to_frame` and `yuv_to_rgb` convert with BT.601 full-range weights (its docstring says
+why), `add_sensor_noise` adds the camera's noise. Known camera resolutions (width x height):
+Nao top camera 320x240, Aibo ERS-210 176x144, Aibo ERS-7 208x160 (DESIGN.md §5); any even
+width works.
 """
 
 from __future__ import annotations
@@ -154,7 +148,14 @@ def yuv444_to_frame(yuv: NDArray[np.uint8]) -> YUV422Frame:
 
 
 def rgb_to_frame(rgb: NDArray[np.uint8]) -> YUV422Frame:
-    """(H, W, 3) uint8 RGB -> YUV422 frame (BT.601 full range, chroma averaged per pair)."""
+    """(H, W, 3) uint8 RGB -> YUV422 frame (BT.601 full range, chroma averaged per pair).
+
+    Colour conversion: ITU-R BT.601 luma/chroma weights in **full range** (the JPEG/JFIF variant:
+    Y, U, V all in 0..255, U and V centred on 128), the weights of OpenCV's ``COLOR_RGB2YCrCb``.
+    (Whether a real camera delivers full or studio range 16..235 is a property of its driver; a
+    colour table trained on that camera's own frames absorbs either.) Chroma is subsampled by
+    averaging each pixel pair.
+    """
     f = _check_image3(rgb, "an RGB")
     return _frame_from_float_yuv(f @ _RGB_TO_YUV.T + _YUV_OFFSET)
 

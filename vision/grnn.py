@@ -2,19 +2,11 @@
 
 Reference: D. F. Specht, "A general regression neural network", IEEE Trans. Neural Networks
 2(6), 1991. With one-hot class targets the GRNN output is the Gaussian-kernel (Parzen) estimate
-of the class probabilities,
-
-    p_c(x) = sum_i y_ic exp(-|x - x_i|^2 / (2 sigma^2)) / sum_i exp(-|x - x_i|^2 / (2 sigma^2)),
-
-and a pixel takes the class of the highest probability (thesis §4.3). Where the total kernel mass
-(the denominator, in units of training pixels at distance 0) is below ``min_kernel_mass`` the
-pixel is far from every training colour and is classified "none" rather than guessed.
-
-sigma (in 8-bit YUV code values) is chosen on held-out pixels by balanced accuracy (the mean of
-the per-class recalls, `sigma_curve`). The GRNN is then evaluated ONCE at the bin centres of a
-quantised YUV cube of ``2**bits`` levels per channel (`bake_lut`), which is the colour table's
-lookup table (`vision.colour_table`). Because the Gaussian kernel is separable, the cube is
-computed exactly as a sum of outer products (matrix products), without truncating the kernel.
+of the class probabilities (`class_mass`); a pixel takes the most probable class, or "none"
+where the kernel mass is below ``min_kernel_mass`` (`decide`; thesis §4.3). sigma is chosen on
+held-out pixels by balanced accuracy (`sigma_curve`); the GRNN is then evaluated once at the bin
+centres of a quantised YUV cube (`bake_lut`), exactly (the kernel is separable), which is the
+colour table's lookup table (`vision.colour_table`).
 """
 
 from __future__ import annotations
@@ -50,7 +42,16 @@ def prototypes(x: NDArray[np.uint8], y: NDArray[np.uint8], n_classes: int) -> Pr
 
 
 def class_mass(protos: Prototypes, x: NDArray[np.float64], sigma: float) -> NDArray[np.float64]:
-    """Kernel mass per class at points x (M, 3) -> (M, C). Exact (no truncation), chunked."""
+    """Kernel mass per class at points x (M, 3) -> (M, C). Exact (no truncation), chunked.
+
+    With one-hot class targets y, the GRNN's class probabilities are the masses over their sum::
+
+        p_c(x) = sum_i y_ic exp(-|x - x_i|^2 / (2 sigma^2)) / sum_i exp(-|x - x_i|^2 / (2 sigma^2)),
+
+    and a pixel takes the class of the highest probability (thesis §4.3). Where the total kernel
+    mass (the denominator, in units of training pixels at distance 0) is below ``min_kernel_mass``
+    the pixel is far from every training colour and is classified "none" rather than guessed.
+    """
     out = np.empty((x.shape[0], protos.counts.shape[1]))
     inv2s2 = 1.0 / (2.0 * sigma * sigma)
     p = protos.yuv

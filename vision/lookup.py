@@ -2,20 +2,12 @@
 
 The table index of a pixel is ``(Y >> s) << 2b | (U >> s) << b | (V >> s)`` with ``b`` bits per
 channel and ``s = 8 - b`` (`vision.colour_table`); the two pixels of a YUYV pair share U and V.
-NumPy needs a dozen full-size temporaries for that (shifts, masks, ors, the interleave) and
-cannot stop at a window or skip rows; these loops read each byte once and write the result.
-They are compiled by numba on first use and cached beside this file.
-
-- `classify_full`: the class image of a whole frame (the same numbers as the NumPy expression);
-  `classify_full_boxes` with each class's bounding box;
-- `find_in_windows`: the 8-connected components of one class in each of a few windows
-  (RoboCup-style tracking windows), with their areas, bounding boxes and raw moments, and a
-  scan of every ``scan_step``-th row of the whole frame for pixels of those classes outside
-  their windows (the guard of `vision.tracking`);
-- `component_sizes`: the size of the component around each of those pixels, by flood fill,
-  counted only up to the size that would matter.
-
-Frames are the (H, W, 2) uint8 arrays of `vision.frame.YUV422Frame`.
+NumPy needs a dozen full-size temporaries for that and cannot stop at a window or skip rows;
+these loops, compiled by numba and cached (`vision.numba_cache`), read each byte once:
+`classify_full` (a whole frame; `classify_full_boxes` with each class's bounding box),
+`find_in_windows` (the components of one class in tracking windows, and the guard's row scan
+of `vision.tracking`) and `component_sizes` (flood fills, counted only up to the size that
+matters). Frames are the (H, W, 2) uint8 arrays of `vision.frame.YUV422Frame`.
 """
 
 from __future__ import annotations

@@ -2,23 +2,11 @@
 
 Thesis §4.6.1: the centre of the green blob is the shoulder, red the elbow, yellow the wrist.
 The marker of a joint is the largest *plausible* blob of its colour (DESIGN.md §6): at least
-``min_area_px`` pixels and roughly round (minor/major axis >= ``min_aspect``; markers are
-spheres). It is never guessed:
-
-- ``"missing"``: no plausible blob of that colour;
-- ``"ambiguous"``: the second plausible blob is at least ``ambiguity_ratio`` times the area of
-  the largest (two comparable blobs: which is the marker is not known);
-- ``"ok"``: one clear winner.
-
-The frame's overall status is "ok" if all three markers are ok, else the worst of its markers
-in the order missing > ambiguous > ok. (Short runs of frames without a figure are bridged later,
-on the stick figures: `robotlib.pipeline.stick_figure.bridge_gaps`.)
-
-Partial occlusion: when two chosen markers' discs touch in the image (centre distance below the
-sum of their equivalent radii sqrt(area / pi) plus ``TOUCH_MARGIN_PX``), the nearer one may hide
-part of the other, biasing its centre and area. Both joints are listed in ``Markers.touching``;
-the markers are still reported (the bias is bounded by the marker radius), and the stick-figure
-estimator flags such frames.
+``min_area_px`` pixels and roughly round (markers are spheres). It is never guessed: a joint's
+marker is "ok", "missing" or "ambiguous", and the frame's status the worst of the three
+(`find_markers` says when each). Markers whose discs touch in the image are listed in
+``Markers.touching`` (`touching_joints`). Short runs of frames without a figure are bridged
+later, on the stick figures (`robotlib.pipeline.stick_figure.bridge_gaps`).
 """
 
 from __future__ import annotations
@@ -92,6 +80,14 @@ def find_markers(
 
     ``colour_index`` maps a joint name to the class index of its marker colour, e.g.
     ``marker_colour_index(table)``.
+
+    - ``"missing"``: no plausible blob of that colour;
+    - ``"ambiguous"``: the second plausible blob is at least ``ambiguity_ratio`` times the area of
+      the largest (two comparable blobs: which is the marker is not known);
+    - ``"ok"``: one clear winner.
+
+    The frame's overall status is "ok" if all three markers are ok, else the worst of its markers
+    in the order missing > ambiguous > ok.
     """
     missing = [j for j in JOINTS if j not in colour_index]
     if missing:
@@ -119,7 +115,14 @@ def find_markers(
 
 
 def touching_joints(markers: Mapping[str, Marker | None]) -> tuple[str, ...]:
-    """Joints whose marker disc touches another marker's disc in the image (see module doc)."""
+    """Joints whose marker disc touches another marker's disc in the image.
+
+    When two chosen markers' discs touch in the image (centre distance below the sum of their
+    equivalent radii sqrt(area / pi) plus ``TOUCH_MARGIN_PX``), the nearer one may hide part of the
+    other, biasing its centre and area. Both joints are listed in ``Markers.touching``; the markers
+    are still reported (the bias is bounded by the marker radius), and the stick-figure estimator
+    flags such frames.
+    """
     out: set[str] = set()
     for i, a in enumerate(JOINTS):
         for b in JOINTS[i + 1 :]:

@@ -2,23 +2,11 @@
 
 The kernels of `vision.lookup`, `vision.perspective` and `vision.depth_branch` are compiled
 with ``cache=True`` so that a run loads them in milliseconds instead of compiling them for
-seconds. numba writes that cache into the package's ``__pycache__``, or else into the user's
-cache folder (``~/.cache/numba``); when neither can be written (an installed package owned by
-another user, run by an account whose home is missing or read-only, e.g. ``nobody``) it raises
-at import, and every command, even ``--help``, fails.
-
-`choose_cache_dir` decides, in this order:
-
-1. ``NUMBA_CACHE_DIR`` set: the user's choice, numba reads it (nothing to do);
-2. the package folder writable: numba's own cache beside the sources (nothing to do);
-3. the first of ``$XDG_CACHE_HOME/monocular-imitation/numba``,
-   ``~/.cache/monocular-imitation/numba`` and ``TMPDIR/monocular-imitation-numba-UID`` that
-   can be created and written: numba's ``CACHE_DIR`` is set to it (`numba.config`, the
-   setting behind ``NUMBA_CACHE_DIR``);
-4. none: the kernels are compiled on every run, not cached (`CACHE` is False).
-
-`CACHE` is the decision, made once when this module is imported (before any kernel is
-decorated); the kernels pass it as ``njit(cache=CACHE)``.
+seconds. numba writes that cache beside the sources or in the user's cache folder, and raises at
+import when neither can be written (every command, even ``--help``, would fail).
+`choose_cache_dir` picks a folder that can be written, or none; `CACHE` is the decision, made
+once when this module is imported (before any kernel is decorated); the kernels pass it as
+``njit(cache=CACHE)``.
 """
 
 from __future__ import annotations
@@ -50,7 +38,17 @@ def choose_cache_dir(package_dir: Path, env: Mapping[str, str], *,
                      uid: int | None = None) -> tuple[bool, Path | None]:
     """(cache at all, the folder to point numba's ``CACHE_DIR`` at or None for numba's own
     choice), by the rules of the module docstring. ``home``, ``tmp`` and ``uid`` default to
-    this process's."""
+    this process's.
+
+    `choose_cache_dir` decides, in this order:
+
+    1. ``NUMBA_CACHE_DIR`` set: the user's choice, numba reads it (nothing to do); 2. the package
+    folder writable: numba's own cache beside the sources (nothing to do); 3. the first of
+    ``$XDG_CACHE_HOME/monocular-imitation/numba``, ``~/.cache/monocular-imitation/numba`` and
+    ``TMPDIR/monocular-imitation-numba-UID`` that can be created and written: numba's ``CACHE_DIR``
+    is set to it (`numba.config`, the setting behind ``NUMBA_CACHE_DIR``); 4. none: the kernels are
+    compiled on every run, not cached (`CACHE` is False).
+    """
     if env.get("NUMBA_CACHE_DIR"):
         return True, None
     if writable(package_dir / "__pycache__"):

@@ -2,15 +2,11 @@
 the fix for its failed depth estimate), DESIGN.md §4.
 
 Marker centres are back-projected to rays in V. At registration the arm lies in a plane
-x = const of V; we put that plane at unit distance ahead of the camera (x_V = c_x + 1), which
-fixes an arbitrary scale that cancels out of all directions, and record the segment lengths
-l1, l2 and each marker's range and blob area. Per frame the shoulder goes on its ray in the
-registered plane; the elbow on its ray at distance l1 from the shoulder; the wrist on its ray at
-l2 from the elbow. Each is a quadratic ``t^2 + 2 b t + c = 0`` along the ray with two roots,
-the near and the far one: the depth ambiguity of thesis Fig. 4.15, resolved per segment by the
-filter of `vision.depth_branch`. When the ray misses the sphere (discriminant < 0, from noise)
-the closest point on the ray is taken, the segment is then perpendicular to the line of sight,
-the frame is flagged ``ray_missed``, and the branch belief is reset to 50/50.
+x = const of V, put at unit distance ahead of the camera (a scale that cancels out of all
+directions). Per frame each joint goes on its ray at its segment's length from its parent: a
+quadratic along the ray with a near and a far root, the depth ambiguity of thesis Fig. 4.15,
+resolved per segment by `vision.depth_branch`. `PerspectiveEstimator`'s docstring has the
+details (registration, a ray that misses).
 """
 
 from __future__ import annotations
@@ -172,7 +168,7 @@ def warm_up() -> None:
 
 
 class PerspectiveEstimator(StickFigureEstimator):
-    """Our method (see the module doc).
+    """Our method: the stick figure through the camera model, with the depth branch filtered.
 
     Parameters
     ----------
@@ -181,6 +177,17 @@ class PerspectiveEstimator(StickFigureEstimator):
     n_register, min_log_area_sd : as `StickFigureEstimator`.
     switch_scale_deg, area_weight, motion_scale_deg : the branch filter's
         `vision.depth_branch.BranchModel`.
+
+    At registration the arm lies in a plane x = const of V; we put that plane at unit distance
+    ahead of the camera (x_V = c_x + 1), which fixes an arbitrary scale that cancels out of all
+    directions, and record the segment lengths l1, l2 and each marker's range and blob area. Per
+    frame the shoulder goes on its ray in the registered plane; the elbow on its ray at distance
+    l1 from the shoulder; the wrist on its ray at l2 from the elbow. Each is a quadratic ``t^2 +
+    2 b t + c = 0`` along the ray with two roots, the near and the far one: the depth ambiguity
+    of thesis Fig. 4.15, resolved per segment by the filter of `vision.depth_branch`. When the
+    ray misses the sphere (discriminant < 0, from noise) the closest point on the ray is taken,
+    the segment is then perpendicular to the line of sight, the frame is flagged ``ray_missed``,
+    and the branch belief is reset to 50/50.
     """
 
     method = "perspective"

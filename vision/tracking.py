@@ -5,30 +5,9 @@ in a window around it: its bounding box moved by the marker's last displacement 
 velocity) and widened by a margin that grows with the speed. Inside the windows the thesis's
 method runs unchanged: one colour-table lookup per pixel (`vision.lookup`), 8-connected
 components and their equal-moment ellipses (`vision.blobs.component_blobs`), the marker rules
-(`vision.markers.find_markers`).
-
-A window never guesses. The tracked blobs are used only when they give exactly what the whole
-frame would; otherwise `WindowTracker.find` says why not, and the caller classifies the whole
-frame (DESIGN.md §6, thesis §4.6.1). The cases:
-
-- ``"lost"``, ``"ambiguous"``: a window's own rules fail (no plausible blob, or a second
-  plausible one at least ``ambiguity_ratio`` times the largest);
-- ``"edge"``: a component of a window's colour touches the window's edge inside the frame, so it
-  may go on outside it;
-- ``"outside"``: the guard (below) found a blob of a marker colour outside its window that may
-  matter (large and round enough), or more candidates than it checks.
-
-**The guard.** The marker of a joint changes, or becomes ambiguous, only if somewhere a
-*plausible* blob of its colour (aspect >= ``min_aspect``) has at least ``ambiguity_ratio`` times
-the marker's area. Every frame, every ``step``-th row of the whole frame is classified; a blob
-that none of these rows crosses is at most ``step - 1`` rows high, and a plausible blob that low
-has a bounded area, `guard_area_px` (its row variance is at most ``(h - 1)^2 / 4 + 1/12``, its
-column variance at least ``(n / h)^2 / 12``, so ``aspect <= h sqrt(3 (h - 1)^2 + 1) / n``). The
-step is chosen so that this bound stays below ``ambiguity_ratio`` times the smallest marker area:
-such a blob cannot change the markers. A scanned pixel of a marker colour outside its window is
-checked by a flood fill of its component, stopped as soon as it reaches ``ambiguity_ratio``
-times the marker's area: a component smaller than that is sensor noise that cannot matter;
-a larger one sends the frame to the full classification.
+(`vision.markers.find_markers`). A window never guesses: `WindowTracker.find` uses the tracked
+blobs only when they give exactly what the whole frame would, else says why not (its docstring
+has the cases and the guard that proves it) and the caller classifies the whole frame.
 """
 
 from __future__ import annotations
@@ -144,6 +123,29 @@ class WindowTracker:
     lut, bits : the colour table (`vision.colour_table.ColourTable`'s ``lut`` and ``bits``).
     colour_index : joint -> class index of its marker colour (distinct colours).
     min_area_px, min_aspect, ambiguity_ratio : the marker rules (`vision.markers`).
+
+    A window never guesses. The tracked blobs are used only when they give exactly what the whole
+    frame would; otherwise `WindowTracker.find` says why not, and the caller classifies the whole
+    frame (DESIGN.md §6, thesis §4.6.1). The cases:
+
+    - ``"lost"``, ``"ambiguous"``: a window's own rules fail (no plausible blob, or a second
+      plausible one at least ``ambiguity_ratio`` times the largest);
+    - ``"edge"``: a component of a window's colour touches the window's edge inside the frame, so
+      it may go on outside it;
+    - ``"outside"``: the guard (below) found a blob of a marker colour outside its window that may
+      matter (large and round enough), or more candidates than it checks.
+
+    **The guard.** The marker of a joint changes, or becomes ambiguous, only if somewhere a
+    *plausible* blob of its colour (aspect >= ``min_aspect``) has at least ``ambiguity_ratio``
+    times the marker's area. Every frame, every ``step``-th row of the whole frame is classified; a
+    blob that none of these rows crosses is at most ``step - 1`` rows high, and a plausible blob
+    that low has a bounded area, `guard_area_px` (its row variance is at most ``(h - 1)^2 / 4 +
+    1/12``, its column variance at least ``(n / h)^2 / 12``, so ``aspect <= h sqrt(3 (h - 1)^2 + 1)
+    / n``). The step is chosen so that this bound stays below ``ambiguity_ratio`` times the
+    smallest marker area: such a blob cannot change the markers. A scanned pixel of a marker colour
+    outside its window is checked by a flood fill of its component, stopped as soon as it reaches
+    ``ambiguity_ratio`` times the marker's area: a component smaller than that is sensor noise that
+    cannot matter; a larger one sends the frame to the full classification.
     """
 
     def __init__(self, lut: NDArray[np.uint8], bits: int, colour_index: dict[str, int],

@@ -1,27 +1,28 @@
 """NAOqi's names, constants and units as the NAOqi backend and the simulated Nao both use them
 (DESIGN.md §17). Plain data: this module imports neither `qi` nor a simulator.
 
-The methods, as NAOqi 2.x documents them (NAO6 developer guide, developer.softbankrobotics.com,
-"ALMotion: joint control API", "stiffness control API", "ALVideoDevice API"; the image
-container's layout also in naoqi_driver's `NaoqiImage`, docs.ros.org):
-
-- ``ALMotion.setStiffnesses(names, stiffnesses)``, ``getStiffnesses(names) -> [float]``;
-- ``ALMotion.setAngles(names, angles, fractionMaxSpeed)`` (non-blocking) and
-  ``angleInterpolation(names, angleLists, timeLists, isAbsolute)`` (blocking; radians and
-  seconds); ``getAngles(names, useSensors) -> [float]``;
-- ``ALMotion.getLimits(name) -> [[minAngle, maxAngle, maxVelocity, maxTorque], ...]`` (rad,
-  rad/s, N.m), per joint of a name or chain;
-- ``ALMotion.getTransform(name, space, useSensorValues) -> 16 floats``, a 4x4 row-major pose
-  (space 0: FRAME_TORSO);
-- ``ALMotion.killAll()``, ``stopMove()``;
-- ``ALRobotPosture.goToPosture(postureName, maxSpeedFraction) -> bool``;
-- ``ALVideoDevice.subscribeCamera(name, cameraIndex, resolution, colorSpace, fps) -> handle``,
-  ``getImageRemote(handle) -> container``, ``releaseImage(handle)``, ``unsubscribe(handle)``;
-- ``ALMemory.getData(key)``, ``insertData(key, value)``.
-
-Chains: "RArm" is RShoulderPitch, RShoulderRoll, RElbowYaw, RElbowRoll, RWristYaw, RHand (on a
-V3.2 without wrist, its first four).
+The NAOqi methods both sides call are listed below the docstring; the chain
+"RArm" is RShoulderPitch, RShoulderRoll, RElbowYaw, RElbowRoll, RWristYaw, RHand (on a V3.2
+without wrist, its first four).
 """
+
+# The methods, as NAOqi 2.x documents them (NAO6 developer guide, developer.softbankrobotics.com,
+# "ALMotion: joint control API", "stiffness control API", "ALVideoDevice API"; the image
+# container's layout also in naoqi_driver's `NaoqiImage`, docs.ros.org):
+#
+# - ``ALMotion.setStiffnesses(names, stiffnesses)``, ``getStiffnesses(names) -> [float]``;
+# - ``ALMotion.setAngles(names, angles, fractionMaxSpeed)`` (non-blocking) and
+#   ``angleInterpolation(names, angleLists, timeLists, isAbsolute)`` (blocking; radians and
+#   seconds); ``getAngles(names, useSensors) -> [float]``;
+# - ``ALMotion.getLimits(name) -> [[minAngle, maxAngle, maxVelocity, maxTorque], ...]`` (rad,
+#   rad/s, N.m), per joint of a name or chain;
+# - ``ALMotion.getTransform(name, space, useSensorValues) -> 16 floats``, a 4x4 row-major pose
+#   (space 0: FRAME_TORSO);
+# - ``ALMotion.killAll()``, ``stopMove()``;
+# - ``ALRobotPosture.goToPosture(postureName, maxSpeedFraction) -> bool``;
+# - ``ALVideoDevice.subscribeCamera(name, cameraIndex, resolution, colorSpace, fps) -> handle``,
+#   ``getImageRemote(handle) -> container``, ``releaseImage(handle)``, ``unsubscribe(handle)``;
+# - ``ALMemory.getData(key)``, ``insertData(key, value)``.
 
 from __future__ import annotations
 

@@ -1,19 +1,8 @@
-"""A Nao through NAOqi (DESIGN.md §17): the libqi session, the right arm as a `RobotBackend`,
-and the top camera as a frame source. Only this module and `robotlib.naoqi` import `qi`
-(tests/test_architecture.py).
-
-What libqi 3.1 (the `qi` wheel) does, found by trying it on 127.0.0.1:
-- ``Session.connect(url)`` to a closed port fails at once ("Connection refused"); to a port
-  that accepts but never speaks it waits without end, so the connection is made with
-  ``_async=True`` and the future waited on for `CONNECT_TIMEOUT_S`.
-- Python lists, floats, ints, bools and str cross as such (a list arrives as a list, a str
-  argument where NAOqi takes "names" as a str). A Python ``bytes`` inside an untyped list
-  arrives as the text of its repr: the simulated robot types its image container so that its
-  pixels cross as a raw buffer (a ``bytearray`` on this side); this module takes the pixels
-  as any bytes-like value.
-- When the robot's process dies, a pending call fails with "Session closed", later calls with
-  "Socket is not connected", and the session reports ``isConnected() == False``: the job ends
-  with `RobotLost`.
+"""A Nao through NAOqi (DESIGN.md §17): the libqi session (`NaoqiRobot`), the right arm as a
+`RobotBackend` (`NaoqiBackend`) and the top camera as a frame source (`NaoqiCamera`). Only
+this module and `robotlib.naoqi` import `qi` (tests/test_architecture.py). A robot that goes
+away mid-job ends it with `RobotLost`. What libqi 3.1 does at a closed or silent port, with
+bytes, and when the robot dies (found by trying it) is in `NaoqiRobot`'s docstring.
 """
 
 from __future__ import annotations
@@ -64,7 +53,21 @@ def check_url(url: str) -> str:
 
 class NaoqiRobot:
     """A libqi session to a robot and the services the job uses. Every call that fails because
-    the connection broke raises `RobotLost`; other failures are a RuntimeFailure."""
+    the connection broke raises `RobotLost`; other failures are a RuntimeFailure.
+
+    What libqi 3.1 (the `qi` wheel) does, found by trying it on 127.0.0.1:
+    - ``Session.connect(url)`` to a closed port fails at once ("Connection refused"); to a port
+      that accepts but never speaks it waits without end, so the connection is made with
+      ``_async=True`` and the future waited on for `CONNECT_TIMEOUT_S`.
+    - Python lists, floats, ints, bools and str cross as such (a list arrives as a list, a str
+      argument where NAOqi takes "names" as a str). A Python ``bytes`` inside an untyped list
+      arrives as the text of its repr: the simulated robot types its image container so that its
+      pixels cross as a raw buffer (a ``bytearray`` on this side); this module takes the pixels as
+      any bytes-like value.
+    - When the robot's process dies, a pending call fails with "Session closed", later calls with
+      "Socket is not connected", and the session reports ``isConnected() == False``: the job ends
+      with `RobotLost`.
+    """
 
     def __init__(self, url: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
         self.url = check_url(url)

@@ -4,24 +4,9 @@
 robot, the demonstrator and the boards from `sim_models/urdf`, moves the kinematic demonstrator,
 and renders a robot's camera: RGB, which marker each pixel shows (from the segmentation
 buffer), and the markers' true 3-D positions. `PyBulletBackend` drives one arm of a robot in
-the world with position control, its limits and a joint speed limit.
-
-The simulation is the experiment (DESIGN.md §15): gravity is on; every motor is position
-controlled with its joint's effort limit (the robot description's, from the official URDF for
-the Nao), and holds the joints it is not told to move; the robot stands with a fixed base. A
-robot with a pen in its description carries it: the tip slides in the barrel on a prismatic
-joint, pushed out by a spring applied at every physics step (preload + rate x compression,
-damped), so pressing on a board gives a bounded force; the tip is the pen's only collision
-shape. With a board in the world, every physics step records the tip's contact with it (force,
-point, penetration): the pen trace the drawing is read from.
-
-A robot whose description gives its links collision shapes (the Nao's: the official URDF's
-primitives) is loaded with self-collision on and the URDF's inertias (not ones PyBullet would
-make up from the shapes). Two links joined through links without shapes of their own (the
-upper arm and the forearm, through the elbow's yaw link; the hand and the pen's tip, through
-the barrel) are adjacent and never collide. Every other contact of the robot's links with the
-board or with each other is physics (it pushes back) and is recorded at every step
-(`collision_trace`): an arm that would reach through its board is stopped by it, and says so.
+the world with position control, its limits and a joint speed limit. The simulation is the
+experiment (DESIGN.md §15): gravity, effort-limited motors, a spring-loaded pen, contact with
+the board and self-collision, as `World`'s docstring says.
 """
 
 from __future__ import annotations
@@ -141,7 +126,25 @@ def projection_matrix(hfov_deg: float, vfov_deg: float, width_px: int, height_px
 
 
 class World:
-    """The PyBullet scene. Use as a context manager, or call `close()`."""
+    """The PyBullet scene. Use as a context manager, or call `close()`.
+
+    The simulation is the experiment (DESIGN.md §15): gravity is on; every motor is position
+    controlled with its joint's effort limit (the robot description's, from the official URDF for
+    the Nao), and holds the joints it is not told to move; the robot stands with a fixed base. A
+    robot with a pen in its description carries it: the tip slides in the barrel on a prismatic
+    joint, pushed out by a spring applied at every physics step (preload + rate x compression,
+    damped), so pressing on a board gives a bounded force; the tip is the pen's only collision
+    shape. With a board in the world, every physics step records the tip's contact with it (force,
+    point, penetration): the pen trace the drawing is read from.
+
+    A robot whose description gives its links collision shapes (the Nao's: the official URDF's
+    primitives) is loaded with self-collision on and the URDF's inertias (not ones PyBullet would
+    make up from the shapes). Two links joined through links without shapes of their own (the upper
+    arm and the forearm, through the elbow's yaw link; the hand and the pen's tip, through the
+    barrel) are adjacent and never collide. Every other contact of the robot's links with the board
+    or with each other is physics (it pushes back) and is recorded at every step
+    (`collision_trace`): an arm that would reach through its board is stopped by it, and says so.
+    """
 
     def __init__(self, scene: Scene | None, with_demonstrator: bool = True) -> None:
         """Build `scene` (the default scene of DESIGN.md §5); ``scene=None`` gives an empty

@@ -1,16 +1,10 @@
 """`robotlib bench evaluate`: cells per minute of `robotlib evaluate` with 1 and 2 local
 workers on the same grid, and their ratio (the goal: >= 1.7 on 2 cores).
 
-The grid is the three scripted figures x two seeds with the main job's defaults (perspective
-perception on rendered frames, the PyBullet backend): six cells, the same work for each worker
-count. A rate is counted from the first cell submitted to the last result, the workers warmed
-up (their imports done) beforehand, every cell counted, ok or not (each run says how many
-failed or left no ink); the start-up is reported beside it. The machine's load
-average is recorded before and after each measurement, and before each round the ratio that
-plain processes get without Dask (`machine_parallelism`): on a shared machine the workers'
-ratio cannot exceed it. (Linux with autogroup, as here, shares the cores fairly between
-sessions, not processes: while another session keeps one of two cores busy, a second worker
-adds nothing.)
+The grid is the three scripted figures x two seeds with the main job's defaults: six cells, the
+same work for each worker count. `run_evaluate_bench` says how a rate is counted; beside each
+it records the machine's load and the ratio plain processes get without Dask
+(`machine_parallelism`), which the workers' ratio cannot exceed on a shared machine.
 """
 
 from __future__ import annotations
@@ -57,7 +51,16 @@ def run_evaluate_bench(workers: tuple[int, ...] = (1, 2), repeat: int = 1,
                        ) -> dict[str, Any]:
     """Measure each worker count ``repeat`` times, alternating; the best rate of each counts
     (the least disturbed by other work on the machine). ``perception`` and ``backend``
-    (default: the main job's) make a smaller bench for tests."""
+    (default: the main job's) make a smaller bench for tests.
+
+    A rate is counted from the first cell submitted to the last result, the workers warmed up
+    (their imports done) beforehand, every cell counted, ok or not (each run says how many failed
+    or left no ink); the start-up is reported beside it. The machine's load average is recorded
+    before and after each measurement, and before each round the ratio that plain processes get
+    without Dask (`machine_parallelism`): on a shared machine the workers' ratio cannot exceed it.
+    (Linux with autogroup, as here, shares the cores fairly between sessions, not processes: while
+    another session keeps one of two cores busy, a second worker adds nothing.)
+    """
     grid = Grid.build(figures=figures, seeds_text=seeds, perception=perception,
                       backend=backend)
     runs: dict[str, list[dict[str, Any]]] = {str(n): [] for n in workers}

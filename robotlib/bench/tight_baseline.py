@@ -2,26 +2,10 @@
 ``cv2.connectedComponentsWithStats`` with no colour conversion and no per-blob Python.
 
 What a careful OpenCV programmer would write for the same job, given the pipeline's windows:
-
-- **No conversion.** The camera's frame is YUYV (`vision.frame`): seen as a half-width
-  four-channel image, each macropixel is ``(Y0, U, Y1, V)``, so one ``inRange`` with the box
-  ``(Y, U, *, V)`` tests the even pixels and one with ``(*, U, Y, V)`` the odd ones, and
-  ``cv2.merge`` interleaves the two masks into the window's. The boxes are fitted in the
-  camera's own YUV (`fit_yuv_thresholds`), where the colour table classifies too.
-- **Per colour, its window** (the pipeline's, frame by frame). Where the pipeline classified
-  the frame whole, all three colours at once: the four planes of the macropixels
-  (``cv2.split``), each through a 256-entry table of which colours' ranges a value is in
-  (``cv2.LUT``), ANDed and interleaved, then each colour's bit, cropped to its bounding
-  rectangle (four-channel ``inRange`` over a whole frame is several times slower).
-- **Moments without per-blob Python**: one ``connectedComponentsWithStats`` per colour; the
-  largest component is the marker when it is round and the second is below the ambiguity
-  ratio (one ``cv2.moments`` of its label mask, the usual case); otherwise every component's
-  raw moments by ``np.bincount`` over its labelled pixels, the equal-moment ellipses' aspects
-  (as `vision.blobs.ellipse_from_moments`) and the marker rules of `vision.markers`
-  (area, roundness, ambiguity) on arrays. No Blob is made, no loop runs per component.
-
-The markers are those `vision.markers.find_markers` chooses among `vision.blobs.component_blobs`
-of the same masks (to float rounding: ``tests/test_bench_vision.py``).
+`TightBaselineFinder` (its docstring says how), with its colour boxes fitted in the camera's
+own YUV (`fit_yuv_thresholds`). The markers are those `vision.markers.find_markers` chooses
+among `vision.blobs.component_blobs` of the same masks (to float rounding:
+``tests/test_bench_vision.py``).
 """
 
 from __future__ import annotations
@@ -173,7 +157,25 @@ def joint_marker(mask: NDArray[np.uint8], x_off: int, y_off: int, rules: MarkerR
 
 
 class TightBaselineFinder:
-    """The tight baseline (see the module doc), in the windows it is given."""
+    """The tight baseline (see the module doc), in the windows it is given.
+
+    - **No conversion.** The camera's frame is YUYV (`vision.frame`): seen as a half-width
+      four-channel image, each macropixel is ``(Y0, U, Y1, V)``, so one ``inRange`` with the box
+      ``(Y, U, *, V)`` tests the even pixels and one with ``(*, U, Y, V)`` the odd ones, and
+      ``cv2.merge`` interleaves the two masks into the window's. The boxes are fitted in the
+      camera's own YUV (`fit_yuv_thresholds`), where the colour table classifies too.
+    - **Per colour, its window** (the pipeline's, frame by frame). Where the pipeline classified
+      the frame whole, all three colours at once: the four planes of the macropixels
+      (``cv2.split``), each through a 256-entry table of which colours' ranges a value is in
+      (``cv2.LUT``), ANDed and interleaved, then each colour's bit, cropped to its bounding
+      rectangle (four-channel ``inRange`` over a whole frame is several times slower).
+    - **Moments without per-blob Python**: one ``connectedComponentsWithStats`` per colour; the
+      largest component is the marker when it is round and the second is below the ambiguity ratio
+      (one ``cv2.moments`` of its label mask, the usual case); otherwise every component's raw
+      moments by ``np.bincount`` over its labelled pixels, the equal-moment ellipses' aspects (as
+      `vision.blobs.ellipse_from_moments`) and the marker rules of `vision.markers` (area,
+      roundness, ambiguity) on arrays. No Blob is made, no loop runs per component.
+    """
 
     def __init__(self, thresholds: YUVThresholds, colour_index: dict[str, int],
                  rules: MarkerRules | None = None) -> None:

@@ -1,47 +1,12 @@
 """The vision benchmark: the product's vision chain per frame beside OpenCV baselines, and the
 accuracy of each against the renderer's ground truth.
 
-**Frames.** The test frames are the three default figures (registration included) as the robot's
-camera sees them with the default sensor noise. The colour table was trained on random poses
-from another seed; the baseline's thresholds are fitted on training frames of their own (random
-poses, `robotlib.training.labelled_frames`, seed ``seed + TRAIN_SEED_OFFSET``), never on the test
-frames.
-
-**Pipeline.** `robotlib.pipeline.stick_figure.VisionSource` with the perspective method, as
-`robotlib imitate` runs it: whole frames while registering, then tracked windows
-(`robotlib.pipeline.markers.MarkerFinder`), the stick figure per frame. A frame's time is the
-`PerceivedFrame.seconds` the job reports too; its stages are the lookup (colour table), blobs
-(labelling and ellipses), markers (rules, tracking book-keeping) and stick figure.
-
-**Baselines.** Both are the same job with OpenCV in place of the colour table and the blob step,
-given every advantage the pipeline has: the same windows on the same frames (the pipeline's,
-frame by frame; the whole frame, cropped to each colour's bounding box, where the pipeline
-classified it whole), the same marker rules and the same stick-figure step. Neither pays for the
-pipeline's guard (the row scan that proves a tracked answer equals the whole frame's).
-
-- ``baseline``, the tight one (`robotlib.bench.tight_baseline`): ``cv2.inRange`` on the YUYV
-  macropixels with no colour conversion, ``cv2.connectedComponentsWithStats`` per colour, the
-  marker's moments without per-blob Python. The ratio is against it.
-- ``old_baseline``, the first one, kept because the difference says what Python glue costs
-  beside OpenCV's own work: ``cv2.cvtColor`` YUYV -> BGR -> YCrCb of each window (six
-  conversions a tracked frame), ``cv2.inRange`` on YCrCb boxes, connected components, then the
-  project's per-blob Python (`vision.blobs.component_blobs`, `vision.markers.find_markers`).
-
-Each side's ``does`` string in the result says the same in a line. The baselines run with
-OpenCV on one thread (``OPENCV_THREADS``), as the pipeline runs on one core.
-
-**Timing.** Every pass runs the figures in order with fresh sources; frames are timed one by
-one, over ``repeats`` passes, and reported as median and 95th percentile of all of them; cold is
-the first frame after each figure's registration. ``in_loop`` is
-``timing.perception_ms_per_frame`` of a `robotlib imitate` run of the circle (the job's own
-mean over all its frames, registration included), beside ``job_mean``, the same mean over the
-benchmark's circle frames; ``in_loop_median`` is the job's median after registration, beside
-``job_median``, the benchmark's over the same frames. The job renders the camera's frames
-first and perceives them back to back, as from a camera's buffer (`robotlib.pipeline.job.watch`):
-rendered between two frames, the renderer evicts the caches of the core that perceives, and
-waiting idle for a frame leaves it as cold. ``flushed`` repeats the passes with a buffer larger
-than the caches written between frames, which is what a renderer on the perceiving core costs
-(``job_mean_flushed``: the job's mean under that condition). Nothing here asserts a time.
+`run_vision_bench` times the chain `robotlib imitate` runs (whole frames while registering,
+then tracked windows) on the three default figures as the robot's camera sees them, beside two
+OpenCV baselines given every advantage the chain has (the tight one, `tight_baseline`, and the
+first one), and scores colour, blob and stick accuracy. Its docstring says how the frames are
+made, what each side does and how it is timed; `robotlib bench vision` prints the result and
+the README (vision at the camera's rate) has the figures. Nothing here asserts a time.
 """
 
 from __future__ import annotations
@@ -442,7 +407,51 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet:
                      bench: BenchFrames | None = None, train: BenchFrames | None = None,
                      in_loop: bool = True, robustness: bool = True) -> dict[str, Any]:
     """Speed and accuracy of the pipeline and the baseline (see the module doc); ``bench`` and
-    ``train`` replace the rendered test and training frames (the tests pass a few)."""
+    ``train`` replace the rendered test and training frames (the tests pass a few).
+
+    **Frames.** The test frames are the three default figures (registration included) as the
+    robot's camera sees them with the default sensor noise. The colour table was trained on random
+    poses from another seed; the baseline's thresholds are fitted on training frames of their own
+    (random poses, `robotlib.training.labelled_frames`, seed ``seed + TRAIN_SEED_OFFSET``), never
+    on the test frames.
+
+    **Pipeline.** `robotlib.pipeline.stick_figure.VisionSource` with the perspective method, as
+    `robotlib imitate` runs it: whole frames while registering, then tracked windows
+    (`robotlib.pipeline.markers.MarkerFinder`), the stick figure per frame. A frame's time is the
+    `PerceivedFrame.seconds` the job reports too; its stages are the lookup (colour table), blobs
+    (labelling and ellipses), markers (rules, tracking book-keeping) and stick figure.
+
+    **Baselines.** Both are the same job with OpenCV in place of the colour table and the blob
+    step, given every advantage the pipeline has: the same windows on the same frames (the
+    pipeline's, frame by frame; the whole frame, cropped to each colour's bounding box, where the
+    pipeline classified it whole), the same marker rules and the same stick-figure step. Neither
+    pays for the pipeline's guard (the row scan that proves a tracked answer equals the whole
+    frame's).
+
+    - ``baseline``, the tight one (`robotlib.bench.tight_baseline`): ``cv2.inRange`` on the YUYV
+      macropixels with no colour conversion, ``cv2.connectedComponentsWithStats`` per colour, the
+      marker's moments without per-blob Python. The ratio is against it.
+    - ``old_baseline``, the first one, kept because the difference says what Python glue costs
+      beside OpenCV's own work: ``cv2.cvtColor`` YUYV -> BGR -> YCrCb of each window (six
+      conversions a tracked frame), ``cv2.inRange`` on YCrCb boxes, connected components, then the
+      project's per-blob Python (`vision.blobs.component_blobs`, `vision.markers.find_markers`).
+
+    Each side's ``does`` string in the result says the same in a line. The baselines run with
+    OpenCV on one thread (``OPENCV_THREADS``), as the pipeline runs on one core.
+
+    **Timing.** Every pass runs the figures in order with fresh sources; frames are timed one by
+    one, over ``repeats`` passes, and reported as median and 95th percentile of all of them; cold
+    is the first frame after each figure's registration. ``in_loop`` is
+    ``timing.perception_ms_per_frame`` of a `robotlib imitate` run of the circle (the job's own
+    mean over all its frames, registration included), beside ``job_mean``, the same mean over the
+    benchmark's circle frames; ``in_loop_median`` is the job's median after registration, beside
+    ``job_median``, the benchmark's over the same frames. The job renders the camera's frames first
+    and perceives them back to back, as from a camera's buffer (`robotlib.pipeline.job.watch`):
+    rendered between two frames, the renderer evicts the caches of the core that perceives, and
+    waiting idle for a frame leaves it as cold. ``flushed`` repeats the passes with a buffer larger
+    than the caches written between frames, which is what a renderer on the perceiving core costs
+    (``job_mean_flushed``: the job's mean under that condition). Nothing here asserts a time.
+    """
     if bench is None:
         bench = render_bench_frames(table, seed, quiet)
     if train is None:

@@ -1,17 +1,11 @@
 """The project's one error hierarchy: what reaches a user, and with which exit code.
 
-- `ImitationError`: the base of every error this project raises on purpose.
-- `BadInput`: input a user or a file got wrong (a frame of the wrong size, a corrupt table, an
-  unknown joint name, a damaged log). Front ends print it in one line and exit with code 2.
-- `RuntimeFailure`: the job could not finish although its input was fine. Exit code 1.
-
-It lives in the base layer `robotlib.common`, which every package (vision, robotlib, station,
-sim_models) may import and which imports nothing of ours, so that all raise and catch the same
-classes without an import cycle.
-
-`exit_code` is the one rule for every command's exit code (`robotlib` and `station` both use
-it): bad input 2, a permission the user's paths lack 2 as well (the user named a file or folder
-this account cannot read or write: input to fix, like a missing file), any other failure 1.
+`ImitationError` is the base of every error this project raises on purpose; `BadInput` is input
+a user or a file got wrong (front ends print it in one line and exit 2); `RuntimeFailure` a job
+that could not finish although its input was fine (exit 1). `exit_code` is the one rule for
+every command's exit code (its docstring says it). It lives in the base layer
+`robotlib.common`, which every package may import and which imports nothing of ours, so that
+all raise and catch the same classes without an import cycle.
 """
 
 
@@ -33,7 +27,12 @@ EXIT_FAILED = 1
 
 
 def exit_code(exc: BaseException) -> int:
-    """The exit code a command ends with on ``exc`` (see the module docstring)."""
+    """The exit code a command ends with on ``exc``.
+
+    The one rule for every command's exit code (`robotlib` and `station` both use it): bad
+    input 2, a permission the user's paths lack 2 as well (the user named a file or folder
+    this account cannot read or write: input to fix, like a missing file), any other failure 1.
+    """
     if isinstance(exc, BadInput | PermissionError):
         return EXIT_BAD_INPUT
     return EXIT_FAILED

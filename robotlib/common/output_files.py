@@ -1,79 +1,13 @@
 """Outputs that never destroy anything: the primitives every command writes its results with.
 
-DESIGN.md §10: "outputs are moved into place only when complete, so a failed run never destroys
-an earlier result". Three rules, one function or context manager each:
-
-1. **Only regular files and directories are replaced.** `check_destination` refuses (BadInput,
-   one line) a destination that is a symbolic link, a device node, a FIFO or a socket, and one
-   of the wrong kind (a folder where a file is wanted, or the other way round). Nothing is ever
-   written *through* such a path: a FIFO is not opened, a symlink is not followed.
-2. **A file appears whole or not at all.** `staged_file` (a path to hand to any writer) and
-   `atomic_write` (an open binary file) create a temporary file beside the destination
-   (``.NAME.tmp-PID-RANDOM``, same folder so the rename is atomic), and move it into place with
-   one rename only when the with-block succeeds. On an error, or a kill, the previous file is
-   untouched; the temporary file is removed (after a kill it stays, as a dot-file).
-3. **A folder of results is swapped in only on success.** `staged_dir` yields a new temporary
-   folder beside the destination; the job writes everything there. On success the folder is
-   renamed into place (a previous folder, with ``overwrite``, is renamed aside first and
-   deleted after the swap). On an error the staging folder is deleted: the previous results
-   are as they were, and no empty folder is left behind.
-
-4. **An existing output folder is never emptied.** A command that writes a folder names its
-   outputs (``names``: file names or glob patterns, e.g. ``metrics.json``, ``trial*.png``).
-   `check_output_folder` refuses, before any work, a folder that already holds one of them
-   (a previous run's files) unless ``force``, and even with ``force`` one that is an input of
-   the run (``inputs``, e.g. the log a replay reads); a folder that is read-only (no write
-   bit in its mode, or not writable by this user) is refused too, root or not. `staged_outputs`
-   then yields a hidden staging folder *inside* the output folder (``.staged-PID-RANDOM``, so
-   the moves are renames on one file system); on success every file in it is moved into place
-   with one rename each, replacing only a file of the same name; every other file in the
-   folder is left alone. A folder that does not exist yet is staged beside it and renamed into
-   place whole (rule 3). On an error the staging folder is removed; one left by a run that
-   was killed (its process id no longer alive) is removed by the next run into that folder.
-
-Without ``overwrite`` an existing destination is refused before any work is done (check early
-with `check_destination(path, overwrite=False)`), and again at the final move, without
-replacing it, if it appeared meanwhile.
-
-API
----
-``check_destination(path, kind="file" | "dir", *, overwrite=True) -> Path``
-    The checks of rule 1 (and, with ``overwrite=False``, "exists"); also that the parent folder
-    exists and is a folder. Returns the path. Call it for every output before reading inputs.
-``staged_file(path, *, overwrite=False, fsync=False) -> ContextManager[Path]``
-    A temporary path beside ``path``; committed on success (see rule 2).
-``atomic_write(path, *, overwrite=False, fsync=False) -> ContextManager[BinaryIO]``
-    `staged_file` with the file opened for binary writing.
-``commit_file(tmp, path, *, overwrite=False) -> Path``
-    The final move of a finished temporary file (used by the two above and by `LogWriter`).
-``staged_dir(path, *, overwrite=False) -> ContextManager[Path]``
-    A temporary folder beside ``path``; swapped in on success (see rule 3).
-``check_output_folder(path, names, *, force=False, inputs=()) -> Path``
-    The up-front check of a command's output folder (rule 4).
-``staged_outputs(path, names, *, force=False, inputs=()) -> ContextManager[Staging]``
-    A staging folder for a command's outputs, moved into ``path`` one file at a time (rule 4).
-``write_image(path, bgr, *, overwrite=False)``
-    An image file encoded in memory (`cv2.imencode`) and written with `atomic_write`: OpenCV
-    never sees the path, which may hold bytes that are not UTF-8.
-
->>> import tempfile, pathlib
->>> folder = pathlib.Path(tempfile.mkdtemp())
->>> with atomic_write(folder / "a.txt") as fh:
-...     _ = fh.write(b"done")
->>> (folder / "a.txt").read_bytes()
-b'done'
->>> with staged_dir(folder / "run") as run:
-...     _ = (run / "metrics.json").write_text("{}")
->>> sorted(p.name for p in folder.iterdir())
-['a.txt', 'run']
-
-It lives in the base layer `robotlib.common`, like the errors, so that every package can use
-it (vision's colour-table file too).
-
-Limits: a kill between the two renames of a folder swap leaves the old results under
-``.NAME.old-PID`` beside the destination (nothing is lost, but the destination is missing
-until it is renamed back). Files are fsynced only with ``fsync=True`` (a crash of the process
-never leaves a partial file in place; a power cut may, without it).
+DESIGN.md §10: outputs are moved into place only when complete. Four rules, one function each:
+(1) only regular files and folders are replaced, never written through (`check_destination`);
+(2) a file appears whole or not at all (`staged_file`, `atomic_write`, `commit_file`); (3) a
+folder of results is swapped in only on success (`staged_dir`); (4) an existing output folder
+is never emptied: a run replaces only its own files (`check_output_folder`, `staged_outputs`).
+Without ``overwrite`` an existing destination is refused before any work and again at the final
+move. `write_image` encodes in memory, so a path need not be UTF-8. It is the base layer
+(`robotlib.common`): every package may use it, vision too.
 """
 
 from __future__ import annotations
@@ -188,8 +122,11 @@ def staged_file(path: str | os.PathLike[str], *, overwrite: bool = False,
                 fsync: bool = False) -> Iterator[Path]:
     """A temporary path beside ``path`` for any writer; moved into place on success.
 
-    The yielded path exists (empty) so that no one else takes the name; the writer may replace
-    it. On an exception it is removed and ``path`` is untouched.
+    The temporary path is ``.NAME.tmp-PID-RANDOM`` in the same folder, so that the move is one
+    atomic rename; it exists (empty) so that no one else takes the name, and the writer may
+    replace it. On an exception it is removed and ``path`` is untouched (after a kill it stays,
+    as a dot-file). The file is fsynced only with ``fsync``: a crash of the process never leaves
+    a partial file in place, a power cut may without it.
     """
     dst = check_destination(path, "file", overwrite=overwrite)
     tmp = temporary_name(dst)
@@ -211,7 +148,15 @@ def staged_file(path: str | os.PathLike[str], *, overwrite: bool = False,
 @contextlib.contextmanager
 def atomic_write(path: str | os.PathLike[str], *, overwrite: bool = False,
                  fsync: bool = False) -> Iterator[BinaryIO]:
-    """An open binary file beside ``path``; moved into place when the block succeeds."""
+    """An open binary file beside ``path``; moved into place when the block succeeds.
+
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> with atomic_write(folder / "a.txt") as fh:
+    ...     _ = fh.write(b"done")
+    >>> (folder / "a.txt").read_bytes()
+    b'done'
+    """
     with staged_file(path, overwrite=overwrite) as tmp, open(tmp, "wb") as fh:
         yield fh
         fh.flush()
@@ -226,7 +171,16 @@ def staged_dir(path: str | os.PathLike[str], *, overwrite: bool = False) -> Iter
     On success: without ``overwrite`` the staging folder is renamed to ``path`` (refused if
     ``path`` appeared meanwhile); with it, a previous folder at ``path`` is renamed aside,
     the staging folder renamed into place and the previous one deleted. On an exception the
-    staging folder is deleted and ``path`` is untouched.
+    staging folder is deleted and ``path`` is untouched, and no empty folder is left behind.
+    A kill between the two renames of a swap leaves the old results under ``.NAME.old-PID``
+    beside ``path`` (nothing is lost, but ``path`` is missing until it is renamed back).
+
+    >>> import tempfile, pathlib
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> with staged_dir(folder / "run") as run:
+    ...     _ = (run / "metrics.json").write_text("{}")
+    >>> sorted(p.name for p in folder.iterdir())
+    ['run']
     """
     dst = check_destination(path, "dir", overwrite=overwrite)
     tmp = temporary_name(dst)
@@ -322,6 +276,11 @@ def check_output_folder(path: str | os.PathLike[str], names: Collection[str], *,
                         ) -> Path:
     """Check a command's output folder before any work (rule 4); BadInput, one line, if it
     must not be written (``remedy``: what the message offers for a previous run's files).
+
+    Refused: a folder that holds one of the command's outputs (``names``: file names or glob
+    patterns, e.g. ``metrics.json``, ``trial*.png``) unless ``force``; even with ``force``, one
+    whose output would replace an input of the run (``inputs``, e.g. the log a replay reads);
+    a read-only folder (no write bit in its mode, or not writable by this user), root or not.
     Missing parent folders are fine (they are made when the outputs are moved into place) if
     the nearest existing one is a folder. Returns the path."""
     p = Path(path)
@@ -391,7 +350,13 @@ def staged_outputs(path: str | os.PathLike[str], names: Collection[str], *,
                    what: str = "--out") -> Iterator[Staging]:
     """A staging folder for a command's outputs; moved into the folder ``path`` on success,
     one entry at a time, leaving every other file there alone (rule 4). The checks of
-    `check_output_folder` are made again first."""
+    `check_output_folder` are made again first.
+
+    The staging folder is hidden inside ``path`` (``.staged-PID-RANDOM``: the moves are renames
+    on one file system), and each file replaces only a file of its name. A folder that does not
+    exist yet is staged beside it and renamed into place whole (`staged_dir`). On an error the
+    staging folder is removed; one left by a killed run (its process gone) is removed by the
+    next run into that folder."""
     sources = [Path(i) for i in inputs]
     dst = check_output_folder(path, names, force=force, inputs=sources, what=what)
     if not os.path.lexists(dst):

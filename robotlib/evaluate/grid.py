@@ -1,34 +1,11 @@
 """The grid of an evaluation: demonstrations x level x perception x robot x inverse x backend x
 camera rate x sampling phase x seed, each combination a `Cell` with a stable id (DESIGN.md §16).
 
-Every name is checked when the grid is built, by the registries the main job uses (an unknown
-one is a `BadInput` naming the known ones), and ``all`` stands for every registered name. The
-demonstrations are recorded motions (glob patterns, each of which must match a file) or
-scripted figures. A cell's id is made of its parameters only, so the same command gives the
-same ids (that is what ``--resume`` relies on):
-
->>> Cell("figure", "circle", "joints", "oracle", "nao", "nets", "kinematic", 3).id
-'circle.joints.oracle.nao.nets.kinematic.s3'
-
-A camera rate given explicitly (``--fps``) is part of the demonstration's name in the id; left
-out, a cell runs at the scene's rate for its demonstration and its id has none:
-
->>> Cell("figure", "circle", "joints", "oracle", "nao", "nets", "kinematic", 3, fps=30.0).id
-'circle-30fps.joints.oracle.nao.nets.kinematic.s3'
-
-A recording read at a sampling phase other than 0 (``--phases``) has it in the name too, like a
-seed a repetition of the same demonstration:
-
->>> Cell("motion", "/d/a1_s1_t4.trc", "figure", "perspective", "nao", "nets", "pybullet", 0,
-...      phase=0.25).id
-'a1_s1_t4-ph0p25.figure.perspective.nao.nets.pybullet.s0'
-
-A recording's arm frame is named only where it is not the level's default (the world at the
-path and figure levels, `robotlib.pipeline.config.default_motion_frame`):
-
->>> Cell("motion", "/d/a1_s1_t4.trc", "figure", "perspective", "nao", "nets", "pybullet", 0,
-...      motion_frame="body").id
-'a1_s1_t4-body.figure.perspective.nao.nets.pybullet.s0'
+`build` checks every name by the registries the main job uses (an unknown one is a `BadInput`
+naming the known ones; ``all`` stands for every registered name); the demonstrations are
+recorded motions (glob patterns, each of which must match a file) or scripted figures. A cell's
+id is made of its parameters only, so the same command gives the same ids (what ``--resume``
+relies on): `Cell` shows how.
 """
 
 from __future__ import annotations
@@ -69,7 +46,31 @@ _UNSAFE = re.compile(r"[^A-Za-z0-9_+-]+")
 
 @dataclass(frozen=True)
 class Cell:
-    """One imitation run of the grid: plain values only (it travels to a worker as JSON)."""
+    """One imitation run of the grid: plain values only (it travels to a worker as JSON).
+
+    >>> Cell("figure", "circle", "joints", "oracle", "nao", "nets", "kinematic", 3).id
+    'circle.joints.oracle.nao.nets.kinematic.s3'
+
+    A camera rate given explicitly (``--fps``) is part of the demonstration's name in the id; left
+    out, a cell runs at the scene's rate for its demonstration and its id has none:
+
+    >>> Cell("figure", "circle", "joints", "oracle", "nao", "nets", "kinematic", 3, fps=30.0).id
+    'circle-30fps.joints.oracle.nao.nets.kinematic.s3'
+
+    A recording read at a sampling phase other than 0 (``--phases``) has it in the name too, like a
+    seed a repetition of the same demonstration:
+
+    >>> Cell("motion", "/d/a1_s1_t4.trc", "figure", "perspective", "nao", "nets", "pybullet", 0,
+    ...      phase=0.25).id
+    'a1_s1_t4-ph0p25.figure.perspective.nao.nets.pybullet.s0'
+
+    A recording's arm frame is named only where it is not the level's default (the world at the
+    path and figure levels, `robotlib.pipeline.config.default_motion_frame`):
+
+    >>> Cell("motion", "/d/a1_s1_t4.trc", "figure", "perspective", "nao", "nets", "pybullet", 0,
+    ...      motion_frame="body").id
+    'a1_s1_t4-body.figure.perspective.nao.nets.pybullet.s0'
+    """
 
     source: str  # "figure" or "motion"
     demo: str  # the figure's name, or the motion file's absolute path

@@ -1,29 +1,11 @@
 """An evaluation's results on disk: each cell's files under ``cells/<id>/``, written atomically,
-and ``results.csv``, one row per cell with stable column names.
+and ``results.csv``, one row per cell with stable column names (`COLUMNS`, described where
+they are defined).
 
-A cell's folder appears whole or not at all: its files are written to a hidden folder beside
-it and renamed into place, ``cell.json`` (the record) among them; a folder without a readable
-``cell.json`` does not count as finished. Only the process that runs the evaluation writes
-here (the workers return their files as bytes).
-
-The columns of ``results.csv`` (`COLUMNS`), in order:
-
-- the cell: ``cell`` (its id), ``source`` (figure, motion), ``demo`` (the figure, or the motion
-  file's path), ``level``, ``perception``, ``robot``, ``inverse``, ``backend``, ``seed``,
-  ``noise_sigma``, ``fps`` (the camera rate it ran at: its ``--fps``, or the scene's),
-  ``phase`` (where a recording's first frame fell, of a frame: ``--phases``),
-  ``motion_frame`` (a recording's arm frame: ``--motion-frame``, body or world);
-- its label: ``action``, ``expected_figure``, ``expected_class`` (empty when unknown);
-- how it went: ``status`` (ok, bad-input, error), ``tries`` (how many times a worker started
-  it: more than 1 when a worker died under it), ``error`` (one line);
-- the headline metrics (`METRICS`: name, its path in metrics.json), then what was recognised
-  on each side (``recognised_demo``, ``recognised_robot``: a figure ``kind direction`` or a
-  class) and whether it is right (``correct_demo``, ``correct_robot``: true, false or empty),
-  and ``robot_ink`` (false when the robot left no ink to read: metrics.json's
-  ``drawing.robot_figure`` null; then nothing is recognised on the robot's side, and where
-  the label expects a figure ``correct_robot`` is false);
-- the run's cost, which differs between runs of the same grid (`VOLATILE`): ``cell_s``,
-  ``worker`` and the ``timing_*`` columns.
+A cell's folder appears whole or not at all (`store`): its files are written to a hidden folder
+beside it and renamed into place, ``cell.json`` (the record) among them; a folder without a
+readable ``cell.json`` does not count as finished. Only the process that runs the evaluation
+writes here (the workers return their files as bytes).
 """
 
 from __future__ import annotations
@@ -45,6 +27,24 @@ RECORD = "cell.json"
 METRICS_FILE = "metrics.json"
 RESULTS = "results.csv"
 
+# The columns of ``results.csv`` (`COLUMNS`), in order:
+#
+# - the cell: ``cell`` (its id), ``source`` (figure, motion), ``demo`` (the figure, or the motion
+#   file's path), ``level``, ``perception``, ``robot``, ``inverse``, ``backend``, ``seed``,
+#   ``noise_sigma``, ``fps`` (the camera rate it ran at: its ``--fps``, or the scene's),
+#   ``phase`` (where a recording's first frame fell, of a frame: ``--phases``),
+#   ``motion_frame`` (a recording's arm frame: ``--motion-frame``, body or world);
+# - its label: ``action``, ``expected_figure``, ``expected_class`` (empty when unknown);
+# - how it went: ``status`` (ok, bad-input, error), ``tries`` (how many times a worker started
+#   it: more than 1 when a worker died under it), ``error`` (one line);
+# - the headline metrics (`METRICS`: name, its path in metrics.json), then what was recognised
+#   on each side (``recognised_demo``, ``recognised_robot``: a figure ``kind direction`` or a
+#   class) and whether it is right (``correct_demo``, ``correct_robot``: true, false or empty),
+#   and ``robot_ink`` (false when the robot left no ink to read: metrics.json's
+#   ``drawing.robot_figure`` null; then nothing is recognised on the robot's side, and where
+#   the label expects a figure ``correct_robot`` is false);
+# - the run's cost, which differs between runs of the same grid (`VOLATILE`): ``cell_s``,
+#   ``worker`` and the ``timing_*`` columns.
 PARAMETERS = ("cell", "source", "demo", "level", "perception", "robot", "inverse", "backend",
               "seed", "noise_sigma", "fps", "phase", "motion_frame")
 LABELS = ("action", "expected_figure", "expected_class")

@@ -1,22 +1,11 @@
 """`evaluate`: run a grid's cells on Dask (`dask.distributed`) and collect their results.
 
-- **Where**: a local cluster of ``workers`` processes (one thread each; the machine's cores by
-  default), whose dashboard address is printed, or an existing cluster by its scheduler's
-  address (``tcp://HOST:PORT``). The same function (`robotlib.evaluate.cells.run_cell`) is
-  submitted either way; an existing cluster's workers need this project installed, and the
-  motion files at the same paths.
-- **Nothing lost**: each cell's result is stored atomically as soon as it arrives
-  (`robotlib.evaluate.results.store`) and ``results.csv`` is rewritten; a cell that fails is
-  recorded with its one-line reason and the run goes on. ``resume`` skips the cells already
-  finished (ok, or failed on their input), so a run killed at any point continues where it
-  stopped; cells that failed otherwise (status ``error``) run again. Without ``resume``, a
-  folder that holds results already is refused rather than overwritten.
-- **Retries**: a worker that dies takes its cell with it; Dask's scheduler gives the cell to
-  another worker (up to ``distributed.scheduler.allowed-failures`` deaths, then the cell is
-  recorded as an error). Every worker announces each start of a cell on a Dask event topic,
-  so ``tries`` counts how many times the cell was started.
-- **Progress** on stderr (`robotlib.evaluate.progress`); ``summary.json``, the plots and the
-  summary table at the end.
+On a local cluster of ``workers`` processes (the machine's cores by default) or an existing
+cluster by its scheduler's address (``tcp://HOST:PORT``); the same function
+(`robotlib.evaluate.cells.run_cell`) is submitted either way. Nothing is lost: each cell's
+result is stored as it arrives, a failed cell is recorded with its one-line reason, ``resume``
+continues a killed run, a worker that dies hands its cell to another (``tries`` counts the
+starts). `evaluate`'s docstring has the rules in full.
 """
 
 from __future__ import annotations
@@ -307,9 +296,28 @@ def evaluate(grid: Grid, out: Path, *, workers: int | None = None,
              processes: bool = True, dashboard_address: str | None = DEFAULT_DASHBOARD,
              stream: TextIO | None = sys.stderr, echo: Callable[[str], None] = print
              ) -> Outcome:
-    """Run the grid's cells into ``out`` (see the module doc); returns what was done.
+    """Run the grid's cells into ``out``; returns what was done.
     results.csv and summary.json are written even when the run is interrupted (the plots only
-    at the end)."""
+    at the end).
+
+    - **Where**: a local cluster of ``workers`` processes (one thread each; the machine's cores by
+      default), whose dashboard address is printed, or an existing cluster by its scheduler's
+      address (``tcp://HOST:PORT``). The same function (`robotlib.evaluate.cells.run_cell`) is
+      submitted either way; an existing cluster's workers need this project installed, and the
+      motion files at the same paths.
+    - **Nothing lost**: each cell's result is stored atomically as soon as it arrives
+      (`robotlib.evaluate.results.store`) and ``results.csv`` is rewritten; a cell that fails is
+      recorded with its one-line reason and the run goes on. ``resume`` skips the cells already
+      finished (ok, or failed on their input), so a run killed at any point continues where it
+      stopped; cells that failed otherwise (status ``error``) run again. Without ``resume``, a
+      folder that holds results already is refused rather than overwritten.
+    - **Retries**: a worker that dies takes its cell with it; Dask's scheduler gives the cell to
+      another worker (up to ``distributed.scheduler.allowed-failures`` deaths, then the cell is
+      recorded as an error). Every worker announces each start of a cell on a Dask event topic, so
+      ``tries`` counts how many times the cell was started.
+    - **Progress** on stderr (`robotlib.evaluate.progress`); ``summary.json``, the plots and the
+      summary table at the end.
+    """
     from distributed import as_completed
 
     t_start = time.perf_counter()

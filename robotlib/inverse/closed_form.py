@@ -1,23 +1,10 @@
 """Closed-form inverse of a Nao-like arm: stick figure -> four joints, honouring the limits.
 
 The arm is shoulder pitch (about y) -> shoulder roll (z) -> elbow yaw (x) -> elbow roll (z), as
-the Nao's (DESIGN.md §5). Its upper-arm direction is ``d1 = Ry(pitch) Rz(roll + δ) x̂``, where δ is
-the angle of the elbow offset in the upper-arm frame (0 on V3.2, -8.1° on V5), and its forearm
-direction in the upper-arm frame is ``Rx(yaw) Rz(eroll) x̂``. So:
-
-- ``roll = asin(d1·y) - δ``, ``pitch = atan2(-d1·z, d1·x)``, or, where that leaves the limits,
-  the other branch ``roll' = ±π - roll - 2δ``, ``pitch' = pitch + π`` (V3.2's roll reaches -94.5°);
-- ``eroll = ±acos(d2_local·x)`` (the sign of the arm's elbow-roll range), and
-  ``yaw = atan2(±d2_local·z, ±d2_local·y)``.
-
-Outside the reachable set each joint is clamped to its limit and the next joint is solved for
-the clamped ones; every step maximises the cosine to the wanted direction, so the result is the
-nearest reachable figure joint by joint (not jointly optimal), and it is flagged.
-
-Singular configurations (thesis 4.6.2.2): the shoulder pitch is undefined when the upper arm
-lies along the pitch axis (±y, ``|cos(roll + δ)|`` small) and the elbow yaw when the forearm is
-parallel to the upper arm (``eroll`` near 0). There the joint keeps its previous value (or 0),
-and the frame is flagged singular.
+the Nao's (DESIGN.md §5). `ClosedFormInverse` solves each joint in turn (its docstring has the
+equations); outside the reachable set each joint is clamped and the next solved for the clamped
+ones (the nearest reachable figure joint by joint, flagged), and at a singular configuration
+(thesis 4.6.2.2) the undefined joint keeps its previous value (flagged singular).
 """
 
 from __future__ import annotations
@@ -65,7 +52,27 @@ def _rot_z(a: NDArray) -> NDArray:
 
 
 class ClosedFormInverse:
-    """The exact inverse of a Nao arm's stick figure; the accuracy limit for learned models."""
+    """The exact inverse of a Nao arm's stick figure; the accuracy limit for learned models.
+
+    Its upper-arm direction is ``d1 = Ry(pitch) Rz(roll + δ) x̂``, where δ is the angle of the
+    elbow offset in the upper-arm frame (0 on V3.2, -8.1° on V5), and its forearm direction in the
+    upper-arm frame is ``Rx(yaw) Rz(eroll) x̂``. So:
+
+    - ``roll = asin(d1·y) - δ``, ``pitch = atan2(-d1·z, d1·x)``, or, where that leaves the limits,
+      the other branch ``roll' = ±π - roll - 2δ``, ``pitch' = pitch + π`` (V3.2's roll reaches
+      -94.5°);
+    - ``eroll = ±acos(d2_local·x)`` (the sign of the arm's elbow-roll range), and ``yaw =
+      atan2(±d2_local·z, ±d2_local·y)``.
+
+    Outside the reachable set each joint is clamped to its limit and the next joint is solved for
+    the clamped ones; every step maximises the cosine to the wanted direction, so the result is the
+    nearest reachable figure joint by joint (not jointly optimal), and it is flagged.
+
+    Singular configurations (thesis 4.6.2.2): the shoulder pitch is undefined when the upper arm
+    lies along the pitch axis (±y, ``|cos(roll + δ)|`` small) and the elbow yaw when the forearm is
+    parallel to the upper arm (``eroll`` near 0). There the joint keeps its previous value (or 0),
+    and the frame is flagged singular.
+    """
 
     def __init__(self, arm: Arm) -> None:
         axes = [j.axis for j in arm.joints]

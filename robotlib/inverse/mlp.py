@@ -2,16 +2,11 @@
 
 ``y = W2 tanh(W1 x + b1) + b2``, the feed-forward network of the thesis's inverse models
 (section 4.6.2, Fig. 4.17). The parameters are one flat vector θ = [W1, b1, W2, b2]
-(row-major), and `jacobian` gives ∂y/∂θ in closed form (backpropagation written out per sample),
-which Levenberg–Marquardt (`robotlib.inverse.lm`) needs: for output k of sample n, with
-``h = tanh(W1 x + b1)``,
-
-- ``∂y_k/∂W2[k, j] = h_j`` and ``∂y_k/∂b2[k] = 1``;
-- ``∂y_k/∂W1[j, i] = W2[k, j] (1 - h_j²) x_i`` and ``∂y_k/∂b1[j] = W2[k, j] (1 - h_j²)``.
-
-`TanhMLP` wraps it as a scikit-learn-style regressor: it standardises inputs per feature and
-outputs by one shared scale (the outputs of one net share a unit, so the residual RMS stays
-proportional to the error in that unit), and trains by LM with early stopping.
+(row-major); `jacobian` gives ∂y/∂θ in closed form, which Levenberg–Marquardt
+(`robotlib.inverse.lm`) needs. `TanhMLP` wraps it as a scikit-learn-style regressor: it
+standardises inputs per feature and outputs by one shared scale (the outputs of one net share a
+unit, so the residual RMS stays proportional to the error in that unit), and trains by LM with
+early stopping.
 """
 
 from __future__ import annotations
@@ -62,7 +57,13 @@ def forward(theta: NDArray[np.float64], x: NDArray[np.float64], n_hidden: int, n
 
 def jacobian(theta: NDArray[np.float64], x: NDArray[np.float64], n_hidden: int, n_out: int
              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Outputs (n, o) and their Jacobian (n·o, p) w.r.t. θ; row n·o + k is output k of sample n."""
+    """Outputs (n, o) and their Jacobian (n·o, p) w.r.t. θ; row n·o + k is output k of sample n.
+
+    For output k of sample n, with ``h = tanh(W1 x + b1)``,
+
+    - ``∂y_k/∂W2[k, j] = h_j`` and ``∂y_k/∂b2[k] = 1``;
+    - ``∂y_k/∂W1[j, i] = W2[k, j] (1 - h_j²) x_i`` and ``∂y_k/∂b1[j] = W2[k, j] (1 - h_j²)``.
+    """
     n, n_in = x.shape
     w1, b1, w2, b2 = unpack(theta, n_in, n_hidden, n_out)
     h = np.tanh(x @ w1.T + b1)  # (n, h)

@@ -1,56 +1,13 @@
 """The thesis's learned inverse models: stick figure -> four arm joints (section 4.6.2, Fig. 4.17).
 
-A hierarchy of three one-hidden-layer tanh networks (`robotlib.inverse.mlp`), trained by
-Levenberg–Marquardt (`robotlib.inverse.lm`) on data from the robot's forward model:
-
-- net 1 (shoulder): upper-arm direction -> (shoulder pitch, shoulder roll), 40 hidden neurons
-  (the thesis's size);
-- net 2 (elbow yaw): forearm direction + shoulder joints -> elbow yaw, 50 hidden neurons;
-- net 3 (elbow roll): the same inputs -> elbow roll, 40 hidden neurons.
-
-At run time nets 2 and 3 take net 1's outputs, as in the thesis.
-
-**Encoding.** A segment's (r, q) enters as its unit direction vector in V (DESIGN.md §4,
-``vision.stick_figure.stick_directions``), three numbers with no wrap at ±180° and no pole
-where r is undefined (q = ±90°). The shoulder joints enter nets 2 and 3 as sin and cos. Inputs
-are standardised per feature and outputs (degrees) by one shared scale per net; the scalers are
-stored with the weights.
-
-**Workspace (our conventions, not the thesis's numbers).** The thesis's grid (pitch -120..-60°,
-roll -88..-2°) is in its own DH convention: in NAOqi's, pitch -90° points the arm straight up, so
-that grid is the arm raised overhead, which no drawing uses. The demonstrator draws on a board to
-their front right (``robotlib.motion.figures.Board``: 0.40 m ahead of the shoulder, 0.30 m to
-its right, at its height), the upper arm pointing forwards, outwards and down. The closed form
-on the default scripted figures needs shoulder pitch 7..49°, roll -47..-29°, elbow yaw 80..102°
-and elbow roll 14..77° on V3.2 (pitch -21..62° and roll -47..-14° for figure centres within
-±0.1 m). So net 1's grid is 21 × 29 = 609 combinations at 3° steps: pitch 0..60° (arm forward
-to 60° down) and roll from -88° (V3.2, as the thesis; on V5 from its limit, -76°) upwards.
-Nets 2 and 3 use random joint vectors: the shoulder uniform in net 1's box, elbow yaw uniform in
-0..119.5° (the upper half of its range, where the forearm bends up and inwards towards a board)
-and elbow roll from 10° to its upper limit. tests/test_inverse_nets.py checks that the default
-figures stay inside this box.
-
-**Singular configurations (4.6.2.2, DESIGN.md §7).** The shoulder pitch is undefined when the
-upper arm lies along the pitch axis (y); the elbow yaw when the forearm lies along the yaw axis
-(elbow roll 0: on V3.2 the forearm is then parallel to the upper arm). Training data keep
-``singular_margin_deg`` away from both (by the workspace bounds and an explicit filter). At run
-time `InverseModels.predict` handles a frame within ``singular_deg`` (1°, the closed form's
-threshold) of one: the undefined joint keeps its previous value, and the arm is perturbed to lie
-1° off the singular direction, on the previous frame's side (our reading of "perturbed by one
-degree to their previous level").
-
-**Validation.** Net 1 trains on its 609-point grid and validates on random configurations off
-the grid: a split of the grid itself only checks grid points, and LM then happily fits bumps
-between them (we saw 0.06° on held-out grid points but 6° between them). Nets 2 and 3 split
-their random samples 80/20. Training keeps the weights of the best validation error
-(early stopping, patience 30 iterations).
-
-**Sizes and cost.** Net 1: 609 grid points (+ 200 validation); nets 2-3: 4000 random samples
-(3200 training, 800 validation), at most 300 LM iterations each. `InverseModels.fit` generates
-its own data from the forward model (``fit(data=None)``), unlike scikit-learn's ``fit(X, y)``.
-Measured on one core of the shared build machine (seed 0): about 15 s (V3.2) and 23 s (V5) for
-the three nets, RMS joint error against the closed form 0.30° (V3.2) and 0.22° (V5) on 2000
-held-out workspace configurations (`evaluate`).
+A hierarchy of three one-hidden-layer tanh networks (`robotlib.inverse.mlp`) trained by
+Levenberg–Marquardt (`robotlib.inverse.lm`) on the robot's forward model: net 1 (shoulder,
+40 hidden neurons as the thesis), upper-arm direction -> shoulder pitch and roll; nets 2 and 3
+(elbow yaw, 50; elbow roll, 40), forearm direction and net 1's joints -> one elbow joint each.
+`InverseModels` follows the scikit-learn conventions (`fit` makes its own data; `predict`);
+its docstring says how the inputs are encoded, the workspace it is trained on, the singular
+configurations and the validation. `robotlib.inverse.nets_file` saves and loads it. Its
+training time and accuracy are in the README (measured figures).
 """
 
 from __future__ import annotations
@@ -101,6 +58,39 @@ class Prediction:
 
 class InverseModels:
     """The thesis's hierarchy of inverse networks for one robot arm (scikit-learn conventions).
+
+    **Encoding.** A segment's (r, q) enters as its unit direction vector in V (DESIGN.md §4,
+    ``vision.stick_figure.stick_directions``), three numbers with no wrap at ±180° and no pole
+    where r is undefined (q = ±90°). The shoulder joints enter nets 2 and 3 as sin and cos.
+    Inputs are standardised per feature and outputs (degrees) by one shared scale per net; the
+    scalers are stored with the weights. At run time nets 2 and 3 take net 1's outputs.
+
+    **Workspace (our conventions, not the thesis's numbers).** The thesis's grid (pitch
+    -120..-60°, roll -88..-2°) is in its own DH convention: in NAOqi's, pitch -90° points the
+    arm straight up, so that grid is the arm raised overhead, which no drawing uses. The
+    demonstrator draws on a board to their front right (``robotlib.motion.figures.Board``), the
+    upper arm pointing forwards, outwards and down. The closed form on the default scripted
+    figures needs shoulder pitch 7..49°, roll -47..-29°, elbow yaw 80..102° and elbow roll
+    14..77° on V3.2 (pitch -21..62° and roll -47..-14° for figure centres within ±0.1 m). So
+    net 1's grid is 21 × 29 = 609 combinations at 3° steps: pitch 0..60° and roll from -88°
+    (V3.2, as the thesis; on V5 from its limit, -76°) upwards. Nets 2 and 3 use random joint
+    vectors: the shoulder uniform in net 1's box, elbow yaw uniform in 0..119.5° (where the
+    forearm bends up and inwards towards a board) and elbow roll from 10° to its upper limit.
+    tests/test_inverse_nets.py checks that the default figures stay inside this box.
+
+    **Singular configurations (4.6.2.2, DESIGN.md §7).** The shoulder pitch is undefined when
+    the upper arm lies along the pitch axis (y); the elbow yaw when the forearm lies along the
+    yaw axis (elbow roll 0). Training data keep ``singular_margin_deg`` away from both. At run
+    time `predict` handles a frame within ``singular_deg`` (1°, the closed form's threshold) of
+    one: the undefined joint keeps its previous value, and the arm is perturbed to lie 1° off
+    the singular direction, on the previous frame's side (our reading of "perturbed by one
+    degree to their previous level").
+
+    **Validation.** Net 1 trains on its 609-point grid and validates on 200 random
+    configurations off the grid (a split of the grid only checks grid points, and LM fits bumps
+    between them); nets 2 and 3 split their 4000 random samples 80/20. Training keeps the
+    weights of the best validation error (early stopping, ``patience`` iterations, at most
+    ``max_iter``).
 
     Parameters
     ----------

@@ -1,48 +1,12 @@
 """Export a perception log as an MCAP file that Foxglove and Lichtblick show without plugins.
 
-The native log (logs/README.md) uses private records; this writes a second file whose channels
-use Foxglove's well-known message schemas, JSON-encoded (bytes as base64), each channel's
-schema named ``foxglove.X`` and carrying a JSON Schema of the fields written. What goes where:
-
-========================  ==========================  ===================================
-source topic              exported topic              schema
-========================  ==========================  ===================================
-/camera/frame             /camera/image               foxglove.RawImage (yuyv), or
-                                                      foxglove.CompressedImage (jpeg, png)
-                          /camera/calibration         foxglove.CameraCalibration
-                          /tf                         foxglove.FrameTransforms (view ->
-                                                      camera, when the camera pose changes)
-/vision/blobs             /camera/blobs               foxglove.ImageAnnotations (ellipses)
-/vision/markers           /camera/markers             foxglove.ImageAnnotations (S, E, W)
-/vision/stick_figure      /scene/perceived            foxglove.SceneUpdate
-                          /plot/stick_figure          imitation.StickFigurePlot
-/truth/stick_figure       /plot/truth_stick_figure    imitation.StickFigurePlot
-/truth/markers            /scene/true                 foxglove.SceneUpdate
-/robot/joint_state        /scene/robot                foxglove.SceneUpdate (forward model)
-                          /plot/joint_state           imitation.JointsPlot
-/robot/joint_targets      /plot/joint_targets         imitation.JointsPlot
-/truth/joints             /plot/truth_joints          imitation.JointsPlot
-/controller/state         /log                        foxglove.Log (when it changes)
-metrics.json (optional)   /metrics                    imitation.Metrics (at the log's end)
-========================  ==========================  ===================================
-
-Frames: ``view`` is the view frame V (DESIGN.md §4; the robot's torso frame, x forward, y
-left, z up) and the scenes' frame; ``camera`` is the camera's optical frame (x right, y down,
-z forward) placed by the camera model each frame carries. Image annotations are in Foxglove's
-pixel convention (0, 0 is the top-left *corner*), ours plus half a pixel. The stick figures
-are drawn where they are: the true arm at its true marker centres, the robot's arm from its
-forward model (`robotlib.robots.load_robot(name).arm("right").points(q)`, the robot named by the
-log's ``imitation_config`` metadata unless given), and the perceived figure, which is only
-directions, from the true shoulder with the true segment lengths (or, without ground truth,
-from `DEFAULT_SHOULDER_M` with the demonstrator's nominal lengths). Plot records hold angles by
-name, in degrees and radians, so that Foxglove's Plot panel takes e.g.
-``/plot/joint_state.positions_deg.RShoulderPitch``.
-
-The conversion is a table, `CONVERTERS`: source topic -> function(message, context) -> exported
-messages. A topic added to the log later (the pen's ink on the board, say) slots in with one
-entry there (`register`). The output is written to a temporary file beside OUT and renamed
-into place when complete; OUT must not exist, and nothing is written through a symlink, device
-or FIFO.
+The native log (logs/README.md) uses private records; `export_foxglove` writes a second file
+whose channels use Foxglove's well-known message schemas (`SCHEMAS`), JSON-encoded (bytes as
+base64), each carrying a JSON Schema of the fields written. The conversion is a table,
+`CONVERTERS`: source topic -> function(message, context) -> exported messages (the table of
+what goes where is beside it); a topic added to the log later slots in with one entry there
+(`register`). The output is written beside OUT and renamed into place when complete; OUT must
+not exist, and nothing is written through a symlink, device or FIFO.
 """
 
 from __future__ import annotations
@@ -168,6 +132,30 @@ class Context:
     counts: dict[str, int] = field(default_factory=dict)
     ink: list[list[float]] = field(default_factory=list)  # pen-down points so far, in V
 
+
+# What goes where:
+#
+# ========================  ==========================  ===================================
+# source topic              exported topic              schema
+# ========================  ==========================  ===================================
+# /camera/frame             /camera/image               foxglove.RawImage (yuyv), or
+#                                                       foxglove.CompressedImage (jpeg, png)
+#                           /camera/calibration         foxglove.CameraCalibration
+#                           /tf                         foxglove.FrameTransforms (view ->
+#                                                       camera, when the camera pose changes)
+# /vision/blobs             /camera/blobs               foxglove.ImageAnnotations (ellipses)
+# /vision/markers           /camera/markers             foxglove.ImageAnnotations (S, E, W)
+# /vision/stick_figure      /scene/perceived            foxglove.SceneUpdate
+#                           /plot/stick_figure          imitation.StickFigurePlot
+# /truth/stick_figure       /plot/truth_stick_figure    imitation.StickFigurePlot
+# /truth/markers            /scene/true                 foxglove.SceneUpdate
+# /robot/joint_state        /scene/robot                foxglove.SceneUpdate (forward model)
+#                           /plot/joint_state           imitation.JointsPlot
+# /robot/joint_targets      /plot/joint_targets         imitation.JointsPlot
+# /truth/joints             /plot/truth_joints          imitation.JointsPlot
+# /controller/state         /log                        foxglove.Log (when it changes)
+# metrics.json (optional)   /metrics                    imitation.Metrics (at the log's end)
+# ========================  ==========================  ===================================
 
 Converter = Callable[[dict[str, Any], int, Context], list[Out]]
 CONVERTERS: dict[str, list[Converter]] = {}
@@ -559,7 +547,19 @@ def export_foxglove(src: str | os.PathLike[str], out: str | os.PathLike[str], *,
                     images: str = "raw", metrics: str | os.PathLike[str] | None = None,
                     robot: str | None = None, partial: bool = False,
                     chunk_bytes: int = 4 * 1024 * 1024) -> ExportResult:
-    """Write the Foxglove export of the log ``src`` to ``out`` (see the module docstring).
+    """Write the Foxglove export of the log ``src`` to ``out`` (channels: `CONVERTERS`).
+
+    Frames: ``view`` is the view frame V (DESIGN.md §4; the robot's torso frame, x forward, y
+    left, z up) and the scenes' frame; ``camera`` is the camera's optical frame (x right, y
+    down, z forward) placed by the camera model each frame carries. Image annotations are in
+    Foxglove's pixel convention (0, 0 is the top-left *corner*), ours plus half a pixel. The
+    stick figures are drawn where they are: the true arm at its true marker centres, the robot's
+    arm from its forward model (`robotlib.robots.load_robot(name).arm("right").points(q)`, the
+    robot named by the log's ``imitation_config`` metadata unless given), and the perceived
+    figure, which is only directions, from the true shoulder with the true segment lengths (or,
+    without ground truth, from `DEFAULT_SHOULDER_M` with the demonstrator's nominal lengths).
+    Plot records hold angles by name, in degrees and radians, so that Foxglove's Plot panel
+    takes e.g. ``/plot/joint_state.positions_deg.RShoulderPitch``.
 
     ``metrics`` is a metrics.json to add (default: the one `find_metrics` finds, if any).
     A damaged (recovered) log is BadInput unless ``partial``, which exports what is readable.

@@ -1,29 +1,14 @@
 """Hardened reader of perception logs, with recovery of truncated or damaged files.
 
 DESIGN.md §10; format in logs/README.md; MCAP record layout from mcap.dev/spec. The record
-stream is parsed here rather than by `mcap`'s readers, because those trust length fields (a
-hostile length allocates without bound, a short read passes silently) and decompress to the size
-a zstd frame claims. Here every length is checked against the bytes that remain before anything
-is read, a record is at most `MAX_RECORD_BYTES`, a decompressed chunk at most
-`MAX_CHUNK_BYTES`, every loop advances, and nothing is executed or unpickled.
+stream is parsed here rather than by `mcap`'s readers, because those trust length fields and
+decompress to the size a zstd frame claims. Here every length is checked against the bytes that
+remain before anything is read, a record is at most `MAX_RECORD_BYTES`, a decompressed chunk
+at most `MAX_CHUNK_BYTES`, every loop advances, and nothing is executed or unpickled. Damage
+costs only the damaged stretch; `LogInfo.recovery` says what was lost, where and why
+(`robotlib.log.losses`). `LogReader`'s docstring says how a log is opened and scanned.
 
-Opening a log takes the first Metadata record ``imitation-log`` that parses and passes its
-CRC (the writer puts two identical copies after the Header; the CRC is checked without
-trusting the Header), and reads its format version; a damaged magic, Header or copy costs
-nothing and is reported. One scan then decompresses every chunk and
-checks its CRC, and the MessageIndex records after it must be exactly those its messages imply
-(no claimed length is followed unchecked). Damage (a cut, a bad CRC, a record that does not
-parse) costs only the damaged stretch: the scan searches from the start of the damaged record
-for the next intact chunk (found by its record structure: opcode, lengths that agree,
-``zstd``) and goes on; a damaged index is ignored. An intact chunk out of order (its times or
-sequence numbers go back) is not kept. Every chunk carries its own Schema and Channel
-records, so it is read without the others. `Recovery` lists each stretch stepped over, with
-its byte range, the log times around it, and the messages and camera frames it held, and
-each chunk missing between two intact ones (one account, robotlib.log.losses.SequenceAccount,
-from the per-channel sequence numbers the writer gives, and the summary's statistics where
-the summary is intact). A complete file also has its data-section and
-summary CRCs checked, so a changed byte anywhere is noticed: a log is only reported whole when
-every byte checks out.
+    with LogReader("logs/circle.mcap") as r: frames = list(r.messages(("/camera/frame",)))
 """
 
 from __future__ import annotations
@@ -292,6 +277,23 @@ class LogReader:
     >>> with LogReader(path) as log:
     ...     print(log.info.recovery, [m.data for m in log.messages([topics.CONTROLLER_STATE])])
     None [{'state': 'idle'}]
+
+    Opening a log takes the first Metadata record ``imitation-log`` that parses and passes its CRC
+    (the writer puts two identical copies after the Header; the CRC is checked without trusting the
+    Header), and reads its format version; a damaged magic, Header or copy costs nothing and is
+    reported. One scan then decompresses every chunk and checks its CRC, and the MessageIndex
+    records after it must be exactly those its messages imply (no claimed length is followed
+    unchecked). Damage (a cut, a bad CRC, a record that does not parse) costs only the damaged
+    stretch: the scan searches from the start of the damaged record for the next intact chunk
+    (found by its record structure: opcode, lengths that agree, ``zstd``) and goes on; a damaged
+    index is ignored. An intact chunk out of order (its times or sequence numbers go back) is not
+    kept. Every chunk carries its own Schema and Channel records, so it is read without the others.
+    `Recovery` lists each stretch stepped over, with its byte range, the log times around it, and
+    the messages and camera frames it held, and each chunk missing between two intact ones (one
+    account, robotlib.log.losses.SequenceAccount, from the per-channel sequence numbers the writer
+    gives, and the summary's statistics where the summary is intact). A complete file also has its
+    data-section and summary CRCs checked, so a changed byte anywhere is noticed: a log is only
+    reported whole when every byte checks out.
     """
 
     def __init__(self, path: str | os.PathLike[str]) -> None:

@@ -1,26 +1,11 @@
 """Crash-safe writer of perception logs (MCAP, format in logs/README.md; DESIGN.md §10).
 
-The file is built from the `mcap` library's record types. Layout: magic, Header (profile
-``imitation-log``), the Metadata record ``imitation-log`` (format version, the Header's library
-string, CRC of the header strings and fields) twice, byte for byte (`METADATA_COPIES`: one
-damaged copy loses nothing, even in a log cut off before its summary), then zstd Chunks, each
-followed by its MessageIndex records, then DataEnd (with the data-section CRC), the summary
-and the Footer. Every chunk is self-contained: it repeats the Schema and Channel records of the
-topics it carries, so any complete chunk can be read without the others.
-
-Crash safety: a chunk is closed when it spans ``chunk_duration_s`` of log time or reaches
-``chunk_bytes``, and is then handed to the OS (``flush``; ``fsync=True`` also forces it to the
-disk). A process killed at any instant leaves every closed chunk readable; `LogReader` recovers
-them and says what was lost.
-
-Nothing is destroyed (robotlib.common.output_files): a recording in progress is
-``OUT.partial``, beside ``OUT``, locked by the writing process; only a complete log (closed
-without an error) is moved to ``OUT``, in one rename, and only then does it replace an
-existing ``OUT`` (``overwrite``).
-After a kill ``OUT.partial`` is left, readable, for ``robotlib log recover OUT.partial OUT``;
-a new writer refuses to start while it is there. After an error in the with-block the partial
-log is closed properly and kept if it holds messages (removed if it holds none); ``OUT`` is
-left as it was.
+`LogWriter` builds the file from the `mcap` library's record types: self-contained zstd chunks
+(each repeats the Schema and Channel records of its topics), the log's metadata twice, a
+summary. A process killed at any instant leaves every closed chunk readable (`LogReader`
+recovers them and says what was lost), and nothing is destroyed: a recording in progress is
+``OUT.partial``, moved to ``OUT`` only when complete. `LogWriter`'s docstring has the layout
+and the rules.
 """
 
 from __future__ import annotations
@@ -109,6 +94,27 @@ class LogWriter:
     fsync : also ``os.fsync`` after each chunk (survives power loss, not just a crash).
     staging : where the log is written until it is complete (default ``path.partial``), for
         a writer whose input is ``path.partial`` itself (`robotlib log recover`).
+
+    The file is built from the `mcap` library's record types. Layout: magic, Header (profile
+    ``imitation-log``), the Metadata record ``imitation-log`` (format version, the Header's library
+    string, CRC of the header strings and fields) twice, byte for byte (`METADATA_COPIES`: one
+    damaged copy loses nothing, even in a log cut off before its summary), then zstd Chunks, each
+    followed by its MessageIndex records, then DataEnd (with the data-section CRC), the summary and
+    the Footer. Every chunk is self-contained: it repeats the Schema and Channel records of the
+    topics it carries, so any complete chunk can be read without the others.
+
+    Crash safety: a chunk is closed when it spans ``chunk_duration_s`` of log time or reaches
+    ``chunk_bytes``, and is then handed to the OS (``flush``; ``fsync=True`` also forces it to the
+    disk). A process killed at any instant leaves every closed chunk readable; `LogReader` recovers
+    them and says what was lost.
+
+    Nothing is destroyed (robotlib.common.output_files): a recording in progress is
+    ``OUT.partial``, beside ``OUT``, locked by the writing process; only a complete log (closed
+    without an error) is moved to ``OUT``, in one rename, and only then does it replace an existing
+    ``OUT`` (``overwrite``). After a kill ``OUT.partial`` is left, readable, for ``robotlib log
+    recover OUT.partial OUT``; a new writer refuses to start while it is there. After an error in
+    the with-block the partial log is closed properly and kept if it holds messages (removed if it
+    holds none); ``OUT`` is left as it was.
     """
 
     def __init__(self, path: str | os.PathLike[str], *, metadata: Mapping[str, str] | None = None,

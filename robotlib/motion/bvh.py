@@ -1,23 +1,11 @@
 """Reader for BVH (Biovision Hierarchy) animation files, with forward kinematics.
 
-A ``HIERARCHY`` section declares a tree of joints (``ROOT``/``JOINT`` name ``{ OFFSET x y z
-CHANNELS n ... }``, leaves ``End Site { OFFSET ... }``); a ``MOTION`` section gives ``Frames:``,
-``Frame Time:`` (seconds) and one line of channel values per frame, in declaration order.
-
-Forward kinematics, per joint: local translation = OFFSET + the position channels; local
-rotation = the product of the rotation channels in the order listed (``Zrotation Xrotation
-Yrotation`` gives Rz @ Rx @ Ry), angles in degrees. World rotation = parent world rotation @
-local rotation; world position = parent world position + parent world rotation @ local
-translation. End sites are named ``<parent>_End``. Reference: M. Meredith and S. Maddock,
-"Motion capture file formats explained" (Univ. of Sheffield, 2001).
-
-The hierarchy is at most `MAX_DEPTH` joints deep and `MAX_JOINTS` joints large (end sites and
-joints without channels count: each costs a position and a rotation per frame), frames x
-joints and the recording's length are bounded (robotlib.motion.recording_files: MAX_SAMPLES,
-MAX_DURATION_S), all checked before the frames are read: resource bombs are a BadInput.
-
-BVH carries no unit; ``units`` says what its numbers are (centimetres by default, as in most
-exporters). The arm directions do not depend on it.
+`read_bvh` (or `parse_bvh` on text) reads the ``HIERARCHY`` of joints and the ``MOTION``
+channel values and returns every joint's world position per frame (end sites named
+``<parent>_End``); its docstring has the format and the forward kinematics. The hierarchy's
+depth and size, frames x joints and the recording's length are bounded before the frames are
+read: resource bombs are a BadInput. BVH carries no unit; ``units`` says what its numbers are
+(centimetres by default, as in most exporters).
 """
 
 from __future__ import annotations
@@ -152,7 +140,20 @@ def _add(joints: list[_Joint], joint: _Joint, source: str) -> None:
 
 
 def parse_bvh(text: str, source: str = "BVH", units: str = "cm") -> PointTrajectories:
-    """Parse BVH text; joint world positions come back in metres (``units`` per BVH unit)."""
+    """Parse BVH text; joint world positions come back in metres (``units`` per BVH unit).
+
+    A ``HIERARCHY`` section declares a tree of joints (``ROOT``/``JOINT`` name ``{ OFFSET x y z
+    CHANNELS n ... }``, leaves ``End Site { OFFSET ... }``); a ``MOTION`` section gives
+    ``Frames:``, ``Frame Time:`` (seconds) and one line of channel values per frame, in declaration
+    order.
+
+    Forward kinematics, per joint: local translation = OFFSET + the position channels; local
+    rotation = the product of the rotation channels in the order listed (``Zrotation Xrotation
+    Yrotation`` gives Rz @ Rx @ Ry), angles in degrees. World rotation = parent world rotation @
+    local rotation; world position = parent world position + parent world rotation @ local
+    translation. End sites are named ``<parent>_End``. Reference: M. Meredith and S. Maddock,
+    "Motion capture file formats explained" (Univ. of Sheffield, 2001).
+    """
     scale = unit_scale(units, source)
     tk = _Tokens(text, source)
     if not tk.tokens or tk.tokens[0].upper() != "HIERARCHY":

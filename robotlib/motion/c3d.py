@@ -1,32 +1,14 @@
 """Reader for C3D, the biomechanics binary marker format (3-D point data only).
 
-The file is parsed by the maintained `c3d` package (py-c3d, EmbodiedCognition), which reads
-all three processor layouts: Intel (little-endian IEEE), DEC (little-endian words, VAX
-F-floats) and MIPS/SGI (big-endian IEEE). Around it this module keeps its own one-line
-BadInput messages and resource limits, checked on the file's claims before the library
-reads any frame:
+The file is parsed by the maintained `c3d` package (py-c3d), which reads all three processor
+layouts (Intel, DEC, MIPS/SGI); around it this module keeps its own one-line BadInput messages
+and resource limits, checked on the file's claims before the library reads any frame
+(`parse_c3d` lists them). Any exception the library raises on a damaged file becomes a
+BadInput. Points come back in metres (from POINT:UNITS, mm by default); an invalid sample is
+NaN; analog samples are skipped. Why py-c3d and not ezc3d (it crashed on mutated files) is in
+the README's measured figures.
 
-- a regular file of at most `robotlib.motion.recording_files.MAX_FILE_BYTES`;
-- the 512-byte header (the 0x50 key, the parameter block inside the file) and a known
-  processor type (84 Intel, 85 DEC, 86 MIPS);
-- at least one point, at most `MAX_POINTS`; frames x points at most `MAX_SAMPLES`, and
-  frames / rate at most `MAX_DURATION_S`; the data section the header
-  and parameters describe (frames x (4 x points + analog) words) must fit in the file, so
-  the library's frame loop is bounded by the file's size;
-- a positive finite POINT:RATE and a non-zero finite POINT:SCALE.
-
-Any exception the library raises on a damaged file (struct.error, AssertionError, ValueError,
-IndexError, OverflowError, ... as fuzzing found) becomes a BadInput, and its warnings are kept
-off the console. Points are in POINT:UNITS (mm by default) and come back in metres;
-an invalid sample (negative residual, or non-finite coordinates) is NaN. Analog samples are
-skipped.
-
-Why py-c3d and not ezc3d: both read every layout, but ezc3d is C++ behind SWIG. On the same
-mutated copies of a valid file, py-c3d raised Python exceptions (which are caught here), while
-ezc3d crashed the interpreter with a segmentation fault within 5 and 103 files (two seeds)
-and hung past 60 s on another: a reader of untrusted files must fail in a way it can catch.
-py-c3d is pure Python with numpy, already a test dependency, and its per-frame loop is fast
-enough for motion clips (0.6 s for 10,000 frames of 40 points; 3 ms for a UTD-MHAD clip).
+    read_c3d("clip.c3d")  # -> PointTrajectories
 """
 
 from __future__ import annotations
@@ -52,7 +34,24 @@ def read_c3d(path: str | Path) -> PointTrajectories:
 
 
 def parse_c3d(data: bytes, source: str = "C3D") -> PointTrajectories:
-    """Parse the bytes of a C3D file of any processor layout (see the module docstring)."""
+    """Parse the bytes of a C3D file of any processor layout (see the module docstring).
+
+    Checked before the library reads a frame:
+
+    - a regular file of at most `robotlib.motion.recording_files.MAX_FILE_BYTES`;
+    - the 512-byte header (the 0x50 key, the parameter block inside the file) and a known processor
+      type (84 Intel, 85 DEC, 86 MIPS);
+    - at least one point, at most `MAX_POINTS`; frames x points at most `MAX_SAMPLES`, and frames /
+      rate at most `MAX_DURATION_S`; the data section the header and parameters describe (frames x
+      (4 x points + analog) words) must fit in the file, so the library's frame loop is bounded by
+      the file's size;
+    - a positive finite POINT:RATE and a non-zero finite POINT:SCALE.
+
+    Any exception the library raises on a damaged file (struct.error, AssertionError, ValueError,
+    IndexError, OverflowError, ... as fuzzing found) becomes a BadInput, and its warnings are kept
+    off the console. Points are in POINT:UNITS (mm by default) and come back in metres; an invalid
+    sample (negative residual, or non-finite coordinates) is NaN. Analog samples are skipped.
+    """
     if len(data) < BLOCK or data[1] != KEY or data[0] < 2:
         raise BadInput(f"{source}: not a C3D file (no 0x50 key in a 512-byte header)")
     param_start = (data[0] - 1) * BLOCK

@@ -1,24 +1,14 @@
 """Scripted figures for the demonstrator: a wrist path on the board and the arm that draws it.
 
-The thesis's figures (section 4.6.3, Figs. 4.23-4.28) are a horizontal line, a vertical line
-and a circle drawn by the right hand on a board: ``hline``, ``vline`` and ``circle``. The goal
-levels of DESIGN.md §14 add one scripted figure per recognised kind and direction: lines in
-four directions, circles in both senses, a triangle, a square, a cross (two strokes, the hand
-lifted off the board between them) and a wave (`FIGURE_TRUTH` says what each should be read
-as). The board is a vertical plane in front of the demonstrator, to their front right; its 2-D
-coordinates are u (to the demonstrator's right, which is also right in the robot's image since
-both look along +x) and v (up).
+The thesis's figures (section 4.6.3, Figs. 4.23-4.28) are ``hline``, ``vline`` and ``circle``,
+drawn by the right hand on a board; DESIGN.md §14 adds one per recognised kind and direction
+(lines in four directions, circles both ways, triangle, square, cross, wave: `FIGURE_TRUTH`).
+The `Board` is a vertical plane to the demonstrator's front right, with 2-D coordinates u (to
+their right) and v (up). `make_figure` gives the arm's motion (with ``from_rest`` the arm rises
+from hanging and returns, as a person does; `figure_frames` gives the figure's true first and
+last frame); the arm comes from `two_segment_ik`.
 
-With ``from_rest`` the arm starts hanging, rises to the figure's start, draws, returns and hangs
-again, as a person does (DESIGN.md §14); the wrist is off the board (NaN in ``wrist_board_m``)
-except while drawing, so `figure_frames` gives the figure's true first and last frame.
-
-The arm directions come from two-segment inverse kinematics: with the shoulder-wrist distance d,
-the law of cosines gives the angle between the upper arm and the shoulder-wrist axis, and the
-elbow's place on its circle about that axis is the swivel angle (0 = hanging straight down,
-positive = rotated outwards, to the demonstrator's right). This is the usual analytic
-redundancy parameter of a 7-DoF human arm (e.g. Tolani, Goswami and Badler, "Real-time inverse
-kinematics techniques for anthropomorphic limbs", Graphical Models 62, 2000).
+    motion = make_figure(parse_figure_spec("circle"))
 """
 
 from __future__ import annotations
@@ -321,6 +311,13 @@ def two_segment_ik(
     ------
     BadInput
         A target farther than the arm's reach or closer than |upper - forearm|.
+
+    The arm directions come from two-segment inverse kinematics: with the shoulder-wrist distance
+    d, the law of cosines gives the angle between the upper arm and the shoulder-wrist axis, and
+    the elbow's place on its circle about that axis is the swivel angle (0 = hanging straight down,
+    positive = rotated outwards, to the demonstrator's right). This is the usual analytic
+    redundancy parameter of a 7-DoF human arm (e.g. Tolani, Goswami and Badler, "Real-time inverse
+    kinematics techniques for anthropomorphic limbs", Graphical Models 62, 2000).
     """
     l1 = _positive("the upper-arm length", geometry.upper_arm_m)
     l2 = _positive("the forearm length", geometry.forearm_m)

@@ -2,25 +2,11 @@
 
 The body frame (`body_frame`) gives the arm's posture relative to the torso of each sample,
 which is what the joints level imitates. A drawing, though, is made in the world: the board
-does not turn when the torso does, and neither does the figure. In the UTD-MHAD clips the torso
-yaws by 23-33 deg during a swipe and the sensor's shoulder joint rises by up to 7 cm, so the
-hand path relative to the moving shoulder, in the turning torso frame, drops by 20-30 deg where
-the hand itself moved level. The sensor's elbow also wanders: the upper arm's length varies by
-half within a clip (0.20-0.31 m in a11_s2_t3), so unit segment directions scaled by fixed
-lengths do not put the hand where it was either.
-
-The world frame therefore keeps the hand (the puppet is DESIGN.md §5's demonstrator):
-
-- the **stance** is the performer's mean body frame over the clip (the rotation nearest the
-  mean of the per-sample axes) and the mean position of the right shoulder;
-- the wrist is taken relative to the stance shoulder, in the stance axes, and scaled so that
-  its farthest sample is the puppet's full reach (a rigid arm cannot reach further);
-- the puppet's fixed segments then reach that point: the elbow lies on the circle the two
-  lengths allow, on the side of the recorded elbow (its swivel about the shoulder-wrist line).
-
-A performer who turns or walks has no one stance: beyond `MAX_STANCE_TURN_DEG` from the mean
-orientation, or a shoulder travelling more than `MAX_SHOULDER_TRAVEL_REL` of the arm's length
-from its mean, the world frame is refused (use the body frame).
+does not turn when the torso does. In recordings the torso turns and the sensor's shoulder and
+elbow wander (the README's measured figures), so the hand path relative to the moving shoulder
+is not where the hand went. `arm_directions_in_world` therefore keeps the hand, in the
+performer's mean stance, and lets the puppet's fixed segments reach it; a performer who turns
+or walks is refused (use the body frame).
 """
 
 from __future__ import annotations
@@ -102,6 +88,19 @@ def arm_directions_in_world(
     BadInput
         No valid sample; a performer who turns or walks (no one stance); a wrist that never
         leaves the shoulder.
+
+    The world frame therefore keeps the hand (the puppet is DESIGN.md §5's demonstrator):
+
+    - the **stance** is the performer's mean body frame over the clip (the rotation nearest the
+      mean of the per-sample axes) and the mean position of the right shoulder;
+    - the wrist is taken relative to the stance shoulder, in the stance axes, and scaled so that
+      its farthest sample is the puppet's full reach (a rigid arm cannot reach further);
+    - the puppet's fixed segments then reach that point: the elbow lies on the circle the two
+      lengths allow, on the side of the recorded elbow (its swivel about the shoulder-wrist line).
+
+    A performer who turns or walks has no one stance: beyond `MAX_STANCE_TURN_DEG` from the mean
+    orientation, or a shoulder travelling more than `MAX_SHOULDER_TRAVEL_REL` of the arm's length
+    from its mean, the world frame is refused (use the body frame).
     """
     l1, l2 = (float(x) for x in segments_m)
     if not (np.isfinite(l1) and np.isfinite(l2) and l1 > 0 and l2 > 0):

@@ -1,24 +1,11 @@
 """The actor's reaching controller: the visual-feedback control loop of thesis eqs. 2.3–2.6.
 
-Reference: thesis §2.4.1 (Fig. 2.1) after Oztop, Wolpert & Kawato (2005). Per step n:
-
-- eq. 2.6, CV: the control variable X is the vector from the hand to the target, in the body
-  frame (m).
-- eq. 2.3, FM: a forward model predicts X from the efference copy of the last joint change,
-  ``X_pred[n] = X_pred[n-1] - (hand(theta[n-1] + dtheta[n-1]) - hand(theta[n-1]))``, standing
-  in for the visual feedback, which arrives `delay_steps` late.
-- eq. 2.4, MP: the premotor module turns the estimate of X into a desired hand displacement
-  (gain, capped at a maximum hand speed) and that into a joint change by damped least squares.
-  The speed cap ramps up over the first `ramp_steps` steps after movement onset, so the hand
-  accelerates, cruises and decelerates: a roughly bell-shaped speed profile, as in human
-  reaching (Flash & Hogan 1985), rather than a jump to full speed at step 0.
-  With delayed feedback X[n-d] the estimate is ``X_pred[n] + (X[n-d] - X_pred[n-d])`` (a Smith
-  predictor: the stale measurement, brought up to date by the forward model); with no feedback
-  (mental simulation, eq. 2.9) it is X_pred[n] alone.
-- eq. 2.5, DC/FD: the motor command is applied under the joint limits. FD is kinematic here,
-  plus optional Gaussian motor noise, which is what the delayed feedback has to correct.
-
-All functions broadcast over leading axes so that the watcher can run many hypotheses at once.
+Reference: thesis §2.4.1 (Fig. 2.1) after Oztop, Wolpert & Kawato (2005). Per step: the control
+variable (`control_variable`, eq. 2.6), the forward model standing in for delayed visual
+feedback (`forward_model`, eq. 2.3), the premotor module (`premotor`, eq. 2.4, with a speed cap
+that ramps up, `speed_cap_m`) and the motor command under the joint limits (`motor_command`,
+eq. 2.5); `reach` runs the loop (its docstring has each step's equation). All functions
+broadcast over leading axes so that the watcher can run many hypotheses at once.
 """
 
 from __future__ import annotations
@@ -138,6 +125,24 @@ def reach(
 
     The loop stops when the hand is within ``reach_tolerance_m`` of the target, or after
     ``max_steps``.
+
+    Per step n:
+
+    - eq. 2.6, CV: the control variable X is the vector from the hand to the target, in the body
+      frame (m).
+    - eq. 2.3, FM: a forward model predicts X from the efference copy of the last joint change,
+      ``X_pred[n] = X_pred[n-1] - (hand(theta[n-1] + dtheta[n-1]) - hand(theta[n-1]))``, standing
+      in for the visual feedback, which arrives `delay_steps` late.
+    - eq. 2.4, MP: the premotor module turns the estimate of X into a desired hand displacement
+      (gain, capped at a maximum hand speed) and that into a joint change by damped least squares.
+      The speed cap ramps up over the first `ramp_steps` steps after movement onset, so the hand
+      accelerates, cruises and decelerates: a roughly bell-shaped speed profile, as in human
+      reaching (Flash & Hogan 1985), rather than a jump to full speed at step 0. With delayed
+      feedback X[n-d] the estimate is ``X_pred[n] + (X[n-d] - X_pred[n-d])`` (a Smith predictor:
+      the stale measurement, brought up to date by the forward model); with no feedback (mental
+      simulation, eq. 2.9) it is X_pred[n] alone.
+    - eq. 2.5, DC/FD: the motor command is applied under the joint limits. FD is kinematic here,
+      plus optional Gaussian motor noise, which is what the delayed feedback has to correct.
     """
     target_m = np.asarray(target, dtype=float)
     theta = clip_to_limits(geom, theta0)

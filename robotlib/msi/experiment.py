@@ -1,17 +1,12 @@
 """MSI trials and their metrics: does the watcher infer the actor's target, and how early?
 
 Reference: thesis §4.4 (the toy simulator of Fig. 4.7) replicating Oztop, Wolpert & Kawato
-(2005). One trial: draw a scene, let the actor reach (controller.py), let the watcher observe
-the hand with Gaussian noise in its own frame, and run one search (watcher.py's exhaustive
-search, Fig. 2.2, or sgd_search.py, Fig. 2.3) online, one observation at a time.
-
-A trial's inference is *correct* at step n when the exhaustive search names the true target, or
-when the stochastic search's estimate lies within `tolerance_fraction` of the board's width of
-it. "Fraction observed when correct" is n / (steps of the movement) for the first n from which
-the inference stays correct to the end of the movement. Every trial has its own seed sequence
-(spawned from the run's seed), split into independent streams for the scene, the actor's motor
-noise, the watcher's observation noise and the search, so both searches and every noise level
-of a sweep see the same scenes and movements.
+(2005). One trial (`run_trial`): draw a scene, let the actor reach (controller.py), let the
+watcher observe the hand with Gaussian noise in its own frame, and run one search (watcher.py's
+exhaustive search or sgd_search.py) online, one observation at a time; `summarise` gives the
+metrics (its docstring says when an inference is correct, and how early). Every trial has its
+own seed streams for the scene, the motor noise, the observation noise and the search, so both
+searches and every noise level of a sweep (`noise_sweep`) see the same scenes and movements.
 """
 
 from __future__ import annotations
@@ -175,7 +170,13 @@ def inference_curve(results: Sequence[TrialResult], cfg: MsiConfig) -> dict[str,
 
 
 def summarise(results: Sequence[TrialResult], cfg: MsiConfig, seed: int) -> dict:
-    """metrics.json's content for one run."""
+    """metrics.json's content for one run.
+
+    A trial's inference is *correct* at step n when the exhaustive search names the true target, or
+    when the stochastic search's estimate lies within `tolerance_fraction` of the board's width of
+    it. "Fraction observed when correct" is n / (steps of the movement) for the first n from which
+    the inference stays correct to the end of the movement.
+    """
     width = cfg.board_width_m
     when = [f for r in results if (f := r.fraction_when_correct) is not None]
     return {

@@ -1,22 +1,10 @@
 """The trials of an MSI run as a small JSON file (``series.json``).
 
-`robotlib msi --out DIR` writes it beside metrics.json so that other tools (the station's ``msi``
-plugin) can show the board, the true target and the inferred target over time without
-re-running the trials. Format ``imitation.msi-series/1``, metres in the world frame of
-robotlib/msi/world.py (the board spans x 0..width, y 0..height), one step per visual frame::
-
-    {"format": "imitation.msi-series/1", "search": "exhaustive" | "sgd", "noise_m": ...,
-     "board_size_m": [w, h], "tolerance_m": ..., "actor_base_m": [x, y],
-     "watcher_base_m": [x, y], "animated_trial": K or null,
-     "curve": {"fraction_observed": [...], "share_correct": [...]},  (metrics.json's)
-     "trials": [{"targets_m": [[x, y], ...], "true_index": i, "n_steps": n,
-                 "hand_m": [[x, y]] (n+1)      the actor's true hand
-                 "observed_m": [[x, y]] (n+1)  what the watcher saw (with noise)
-                 "guess_m": [[x, y]] (n+1)     its inference after each observation
-                 "guess_index": [i] (n+1) or null (exhaustive search only)
-                 "correct": [bool] (n+1)}, ...]}
-
-At most `MAX_TRIALS` trials are kept (the first ones), so that the file stays small.
+`robotlib msi --out DIR` writes it beside metrics.json (`to_series`) so that other tools (the
+station's ``msi`` plugin) can show the board, the true target and the inferred target over time
+without re-running the trials. Format ``imitation.msi-series/1``, metres in the world frame of
+robotlib/msi/world.py, one step per visual frame; `to_series` has the layout. At most
+`MAX_TRIALS` trials are kept (the first ones), so that the file stays small.
 """
 
 from __future__ import annotations
@@ -39,7 +27,21 @@ def _r(a: Any) -> Any:
 
 def to_series(results: Sequence[TrialResult], cfg: MsiConfig, metrics: dict[str, Any]
               ) -> dict[str, Any]:
-    """The JSON-ready trials of a run (module docstring)."""
+    """The JSON-ready trials of a run: metres, the board spanning x 0..width, y 0..height.
+
+    The layout::
+
+        {"format": "imitation.msi-series/1", "search": "exhaustive" | "sgd", "noise_m": ...,
+         "board_size_m": [w, h], "tolerance_m": ..., "actor_base_m": [x, y],
+         "watcher_base_m": [x, y], "animated_trial": K or null,
+         "curve": {"fraction_observed": [...], "share_correct": [...]},  (metrics.json's)
+         "trials": [{"targets_m": [[x, y], ...], "true_index": i, "n_steps": n,
+                     "hand_m": [[x, y]] (n+1)      the actor's true hand
+                     "observed_m": [[x, y]] (n+1)  what the watcher saw (with noise)
+                     "guess_m": [[x, y]] (n+1)     its inference after each observation
+                     "guess_index": [i] (n+1) or null (exhaustive search only)
+                     "correct": [bool] (n+1)}, ...]}
+    """
     lay = cfg.layout
     trials = []
     for tr in results[:MAX_TRIALS]:

@@ -2,15 +2,10 @@
 
 Reference: thesis §2.4.1, Fig. 2.3, after Oztop, Wolpert & Kawato (2005); the loop as fixed by
 DESIGN.md §9 (erratum). The mental state A is a hypothesised target point on the board. After
-each new observation of the actor (step 5 of Fig. 2.3) the watcher runs `max_iter` iterations:
-
-- perturb A by a random Gaussian step dA and score the new A with D_N (watcher.py);
-- if D got worse, step back 1.2·dA, i.e. to A - 0.2·dA (the 20% penalty), and draw a new dA;
-- otherwise keep the move and reuse the same dA once more on the next iteration, except that
-  with probability `p_random` a fresh random dA is drawn instead (the random move).
-
-A is kept on the board (clipped to its rectangle). D is re-scored at the start of every
-observation step, since a new observation changes D_N for the same A.
+each new observation of the actor (step 5 of Fig. 2.3) the watcher runs `SgdParams.max_iter`
+iterations of a random perturbation of A scored with D_N (watcher.py), stepping back after a
+worse one and reusing a good step (`search_step` has the rules). A is kept on the board; D is
+re-scored at the start of every observation step, since a new observation changes D_N.
 """
 
 from __future__ import annotations
@@ -105,6 +100,13 @@ def search_step(
     """Steps 6–19 of Fig. 2.3 for one observation: `max_iter` perturbations of A in [lo, hi].
 
     `score` maps a state to D (lower is better). Returns the new state and its D.
+
+    Each iteration:
+
+    - perturb A by a random Gaussian step dA and score the new A with D_N (watcher.py);
+    - if D got worse, step back 1.2·dA, i.e. to A - 0.2·dA (the 20% penalty), and draw a new dA;
+    - otherwise keep the move and reuse the same dA once more on the next iteration, except that
+      with probability `p_random` a fresh random dA is drawn instead (the random move).
     """
     a = np.clip(np.asarray(a, dtype=float), lo, hi)
     d_last = score(a)

@@ -1,19 +1,11 @@
 """The watcher's mental simulation, its discounted distance D_N, and the exhaustive search.
 
 Reference: thesis §2.4.1, eqs. 2.7–2.9 and Fig. 2.2, after Oztop, Wolpert & Kawato (2005).
-
-The watcher sees the actor's hand in its own frame. It knows where the actor stands (it sees
-the robot), so it re-expresses each observation in the actor's body frame: that is the
-"control variable translated according to the observer" of §2.4.1, after which its own copy of
-the actor's modules (`controller.simulate_open_loop`) applies unchanged. For a hypothesised
-target j the observed control variable is ``x^i = target_j - hand_observed^i`` (eq. 2.7) and the
-simulated one is X_pred of the mental simulation started from the first observed posture
-(eqs. 2.8–2.9). Hypotheses are scored with Fig. 2.2's discounted distance
-
-    D_N = (1 - gamma) / (1 - gamma^(N+1)) * sum_{i=0..N} e_i^T W e_i gamma^(N-i),
-    e_i = x_sim^i - x^i,
-
-which weighs recent frames most and is normalised so that a constant error e gives e^T W e.
+The watcher re-expresses each observation of the actor's hand in the actor's body frame (it
+sees where the actor stands), so its own copy of the actor's modules
+(`controller.simulate_open_loop`) applies unchanged; `exhaustive_search` scores every
+hypothesised target by the discounted distance between simulated and observed control
+variables (`discounted_distance`, whose docstring has the formula).
 """
 
 from __future__ import annotations
@@ -80,6 +72,16 @@ def discounted_distance(errors_m: ArrayLike, score: ScoreParams) -> FloatArray:
 
     >>> float(discounted_distance(np.full((5, 2), 0.1), ScoreParams(gamma=0.5)).round(12))
     0.02
+
+    For a hypothesised target j the observed control variable is ``x^i = target_j -
+    hand_observed^i`` (eq. 2.7) and the simulated one is X_pred of the mental simulation started
+    from the first observed posture (eqs. 2.8–2.9). Hypotheses are scored with Fig. 2.2's
+    discounted distance
+
+        D_N = (1 - gamma) / (1 - gamma^(N+1)) * sum_{i=0..N} e_i^T W e_i gamma^(N-i),
+        e_i = x_sim^i - x^i,
+
+    which weighs recent frames most and is normalised so that a constant error e gives e^T W e.
     """
     e = np.asarray(errors_m, dtype=float)
     n = e.shape[0] - 1

@@ -3,20 +3,10 @@ PyBullet world (the demonstrator in front with their board, the robot, gravity, 
 pen) behind a libqi session that registers ALMotion, ALVideoDevice, ALRobotPosture and
 ALMemory with NAOqi's names, signatures and units (`robotlib.backends.naoqi_api`).
 
-One thread owns the world: it steps the physics at `TICK_S`, renders the top camera at the
-subscribed rate, and paces itself to the wall clock (times ``speed``). The services, called
-on libqi's threads, only exchange commands and readings with it under a lock. The demonstrator
-starts their motion (the registration first) when the camera is first subscribed, and rests
-their arm at their side after it. The robot's clock, in the images' timestamps, is the wall
-clock at the server's start plus the simulated time: where the world cannot keep up with the
-wall clock (rendering a frame costs 30-200 ms on a busy 2-core machine) the simulated robot's
-clock runs slow, the world and its camera with it, so that no frame is skipped for it; the
-truth of each frame (`naoqi_api.SIM_TRUTH`) holds the wall-clock time it was taken at.
-
-What it simplifies: ``angleInterpolation`` moves linearly between the waypoints (NAOqi's are
-smooth), within the motors' speed limits; a joint at zero stiffness ignores commands and holds
-where it is (a real one would go limp); "RArm" is the description's four arm joints; postures
-other than the arm's StandInit and Crouch are unknown (goToPosture returns False).
+`SimNao` owns the world in one thread (physics, the camera at the subscribed rate, paced to the
+wall clock times ``speed``); the services, called on libqi's threads, exchange commands and
+readings with it under a lock. `serve` runs it; `SimNao`'s docstring says how its clock runs
+and what it simplifies.
 """
 
 from __future__ import annotations
@@ -75,7 +65,23 @@ class _Move:
 
 
 class SimNao:
-    """The world, its state and the services' view of it (see the module doc)."""
+    """The world, its state and the services' view of it.
+
+    One thread owns the world: it steps the physics at `TICK_S`, renders the top camera at the
+    subscribed rate, and paces itself to the wall clock (times ``speed``). The services, called on
+    libqi's threads, only exchange commands and readings with it under a lock. The demonstrator
+    starts their motion (the registration first) when the camera is first subscribed, and rests
+    their arm at their side after it. The robot's clock, in the images' timestamps, is the wall
+    clock at the server's start plus the simulated time: where the world cannot keep up with the
+    wall clock (rendering a frame costs 30-200 ms on a busy 2-core machine) the simulated robot's
+    clock runs slow, the world and its camera with it, so that no frame is skipped for it; the
+    truth of each frame (`naoqi_api.SIM_TRUTH`) holds the wall-clock time it was taken at.
+
+    What it simplifies: ``angleInterpolation`` moves linearly between the waypoints (NAOqi's are
+    smooth), within the motors' speed limits; a joint at zero stiffness ignores commands and holds
+    where it is (a real one would go limp); "RArm" is the description's four arm joints; postures
+    other than the arm's StandInit and Crouch are unknown (goToPosture returns False).
+    """
 
     def __init__(self, config: ImitationConfig, speed: float = 1.0,
                  throttle_fps: float | None = None) -> None:

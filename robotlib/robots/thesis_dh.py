@@ -1,26 +1,10 @@
 """The thesis's Denavit–Hartenberg model of the Nao right arm (thesis Table A.1).
 
-Transcribed from the table, not from the Appendix A matrices, which carry typos (DESIGN.md §9).
-Standard DH: ``T_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)``, with
-
-====  =====  ====  ===========  ====
- i     α_i    a_i   θ_i          d_i
-====  =====  ====  ===========  ====
- 1    -π/2    0     j1           0
- 2     π/2    0     π/2 + j2     0
- 3     π/2    0     π + j3       L1
- 4     π/2    0     π/2 + j4     0
- 5    -π/2    L2    0            0
-====  =====  ====  ===========  ====
-
-j1..j4 are shoulder pitch, shoulder roll, elbow yaw and elbow roll. The elbow is the origin of
-frame 3 and the wrist the origin of frame 5, in the DH base frame at the shoulder.
-
-How it compares with the official geometry (pinned by tests/test_robots.py): the table reproduces
-the Nao V3.2 right arm exactly (to rounding) once two conventions the thesis leaves unsaid are
-fixed: its base frame is the torso frame turned by -90° about x, and its rolls count the other
-way from NAOqi's (j2 = -RShoulderRoll, j4 = -RElbowRoll). `naoqi_to_torso` applies both. It has no
-elbow offset, so it does not match V5, whose elbow sits 15 mm off the upper-arm axis.
+Transcribed from the table, not from the Appendix A matrices, which carry typos (DESIGN.md §9);
+`thesis_dh_points` has the table. It reproduces the Nao V3.2 right arm exactly (to rounding;
+tests/test_robots.py) once two conventions the thesis leaves unsaid are fixed, which
+`naoqi_to_torso` applies: its base frame is the torso frame turned by -90° about x, and its
+rolls count the other way from NAOqi's. It has no elbow offset, so it does not match V5.
 """
 
 from __future__ import annotations
@@ -51,7 +35,23 @@ def _dh(theta: NDArray, d: float, a: float, alpha: float) -> NDArray:
 
 
 def thesis_dh_points(q: ArrayLike, upper_m: float, lower_m: float) -> dict[str, NDArray]:
-    """Elbow and wrist relative to the shoulder (torso axes), metres, for joints q (..., 4)."""
+    """Elbow and wrist relative to the shoulder (torso axes), metres, for joints q (..., 4).
+
+    Standard DH: ``T_i = Rz(θ_i) · Tz(d_i) · Tx(a_i) · Rx(α_i)``, with
+
+    ====  =====  ====  ===========  ====
+     i     α_i    a_i   θ_i          d_i
+    ====  =====  ====  ===========  ====
+     1    -π/2    0     j1           0
+     2     π/2    0     π/2 + j2     0
+     3     π/2    0     π + j3       L1
+     4     π/2    0     π/2 + j4     0
+     5    -π/2    L2    0            0
+    ====  =====  ====  ===========  ====
+
+    j1..j4 are shoulder pitch, shoulder roll, elbow yaw and elbow roll. The elbow is the origin of
+    frame 3 and the wrist the origin of frame 5, in the DH base frame at the shoulder.
+    """
     q = np.asarray(q, dtype=float)
     joints = [q[..., 0], q[..., 1], q[..., 2], q[..., 3], np.zeros(q.shape[:-1])]
     t = np.broadcast_to(np.eye(4), (*q.shape[:-1], 4, 4))

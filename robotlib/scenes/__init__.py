@@ -1,13 +1,9 @@
 """The scenes, as data: where the robots, the demonstrator and the boards stand (DESIGN.md §5).
 
-One TOML file per kind of scene, beside this module:
-
-- ``imitation.toml``: the main job's scene (robot, demonstrator, boards, backdrop), and the
-  variant for recorded motion;
-- ``fuzzy.toml``: where the imitator stands and looks for each actor of the fuzzy imitation;
-- ``msi.toml``: the 2-D board of the mental-state-inference toy simulator.
-
-`load` reads one of them as plain data; the typed records are their users'
+One TOML file per kind of scene, beside this module: ``imitation.toml`` (the main job's scene,
+and the variant for recorded motion), ``fuzzy.toml`` (where the imitator stands and looks for
+each actor of the fuzzy imitation) and ``msi.toml`` (the 2-D board of the mental-state-inference
+toy simulator). `load` reads one of them as plain data; the typed records are their users'
 (`robotlib.backends.scene.Scene`, `robotlib.fuzzy.scenes.FuzzyScene`,
 `robotlib.msi.world.WorldLayout`). Lengths in metres, angles in degrees or radians as the key
 names say.
