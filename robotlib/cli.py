@@ -10,6 +10,7 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from collections.abc import Callable
 from typing import NoReturn
 
 from robotlib import commands
@@ -32,6 +33,20 @@ def escape_unencodable_output() -> None:
             reconfigure(errors="backslashreplace")
 
 
+def run_reporting(func: Callable[[argparse.Namespace], int | None], args: argparse.Namespace,
+                  name: str, bad_input: str = "error: ") -> int:
+    """``func(args)``'s exit code; an error of ours (or of the OS) is reported in one line on
+    stderr, ``NAME: BAD_INPUT message`` or ``NAME: failed: message``, and ends with its code
+    (`robotlib.common.errors.exit_code`)."""
+    try:
+        return int(func(args) or 0)
+    except (ImitationError, OSError) as exc:
+        code = exit_code(exc)
+        print(f"{name}: {bad_input if code == EXIT_BAD_INPUT else 'failed: '}{exc}",
+              file=sys.stderr)
+        return code
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="robotlib", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
@@ -46,12 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     escape_unencodable_output()
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args) or 0)
-    except (ImitationError, OSError) as exc:
-        code = exit_code(exc)
-        print(f"robotlib: {'error' if code == EXIT_BAD_INPUT else 'failed'}: {exc}",
-              file=sys.stderr)
-        return code
+        return run_reporting(args.func, args, "robotlib")
     except KeyboardInterrupt:
         print("robotlib: interrupted", file=sys.stderr)
         return 130

@@ -148,7 +148,7 @@ def _panel(rgb: NDArray[np.uint8], caption: str) -> NDArray[np.uint8]:
 def run(data_dir: str | Path = DEFAULT_DATA, out_png: str | Path | None = None,
         seed: int = 0, train_frame: str = TRAIN_FRAME, test_frame: str = TEST_FRAME
         ) -> CheckResult:
-    """Label, train, classify, compare (module docstring); write the PNG if ``out_png``.
+    """Label, train, classify, compare (below); write the PNG if ``out_png``.
 
     `run` (by default) labels ``test4.png`` (green carpet, orange and blue pyramids, a blue can, a
     yellow banana, a scrap of pink tape) from the seeds in `SEEDS_TEST4` with the labeler's flood

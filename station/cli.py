@@ -18,8 +18,8 @@ import json
 import sys
 from pathlib import Path
 
-from robotlib.cli import OneLineParser, escape_unencodable_output
-from robotlib.common.errors import EXIT_BAD_INPUT, BadInput, ImitationError, exit_code
+from robotlib.cli import OneLineParser, escape_unencodable_output, run_reporting
+from robotlib.common.errors import BadInput
 from robotlib.log import topics
 
 DEFAULT_SERVE_PLUGINS = ("raw", "vision", "stick", "imitation", "drawing")
@@ -204,12 +204,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 0
     try:
-        return int(args.func(args))
-    except (ImitationError, OSError) as exc:
-        code = exit_code(exc)
-        print(f"station {args.command}: {'' if code == EXIT_BAD_INPUT else 'failed: '}{exc}",
-              file=sys.stderr)
-        return code
+        return run_reporting(args.func, args, f"station {args.command}", bad_input="")
     except KeyboardInterrupt:
         return 130
 

@@ -157,7 +157,7 @@ def _depth(obj: Any, limit: int) -> int:
 
 
 def loads(raw: bytes) -> dict[str, Any]:
-    """A request body -> a JSON object; BadInput for anything else (see the module docstring)."""
+    """A request body -> a JSON object; BadInput for anything else (`HostPolicy`)."""
     if len(raw) > MAX_BODY_BYTES:
         raise BadInput(f"request body over {MAX_BODY_BYTES} bytes")
     if not raw.strip():

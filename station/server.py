@@ -294,7 +294,7 @@ class Station:
 
 
 class StationApp:
-    """The WSGI application of the page and its API (endpoints in the module docstring);
+    """The WSGI application of the page and its API (endpoints below);
     every request passes the checks of `station.http` first.
 
     Endpoints (JSON unless said):

@@ -79,7 +79,7 @@ class Timeline:
         return self.end_ns
 
     def position_of_time(self, t_s: float) -> int:
-        """The position shown at ``t_s`` seconds from the log start (see the module docstring)."""
+        """The position shown at ``t_s`` seconds from the log start (`Timeline`)."""
         if isinstance(t_s, bool) or not isinstance(t_s, int | float) or not t_s == t_s \
                 or t_s in (float("inf"), float("-inf")):
             raise BadInput(f"a time is a finite number of seconds, got {t_s!r}"[:120])

@@ -66,8 +66,8 @@ def central_moments(m00: float, m10: float, m01: float, m20: float, m11: float, 
 
 def ellipse_from_moments(m00: float, m10: float, m01: float, mu20: float, mu11: float,
                          mu02: float) -> tuple[float, float, float, float, float, int]:
-    """(u, v, orientation_rad, major_px, minor_px, area) from a region's moments (see the
-    module doc); u, v about the moments' origin.
+    """(u, v, orientation_rad, major_px, minor_px, area) from a region's moments; u,
+    v about the moments' origin.
 
     The ellipse comes from the component's second central moments (computed only inside its
     bounding box): with covariance eigenvalues l1 >= l2, the ellipse of the same second moments has

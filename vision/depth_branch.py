@@ -32,7 +32,7 @@ def angle_deg(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:  # pragm
 
 @dataclass(frozen=True)
 class BranchModel:
-    """The filter's parameters (see the module doc).
+    """The filter's parameters.
 
     The evidence:
 

@@ -150,7 +150,7 @@ class StickFigureEstimator(ABC):
 
     # --- per frame --------------------------------------------------------------------------
     def estimate(self, markers: Markers) -> tuple[StickFigure | None, str]:
-        """One frame's markers -> (stick figure or None, status); see the module doc."""
+        """One frame's markers -> (stick figure or None, status); the statuses are the class's."""
         reg = self.registration_
         if reg is None:
             raise BadInput("the stick-figure estimator is not registered: call register() first")

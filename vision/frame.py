@@ -39,7 +39,9 @@ _YUV_OFFSET = np.array([0.0, 128.0, 128.0])
 
 @dataclass(frozen=True, eq=False)
 class YUV422Frame:
-    """One YUYV frame. ``data``: uint8, shape (height_px, width_px, 2), see the module doc."""
+    """One YUYV frame. ``data``: uint8, shape (height_px, width_px, 2): channel 0 is Y of every
+    pixel, channel 1 is U at even columns and V at odd columns (flattened in C order, the YUYV
+    byte stream)."""
 
     data: NDArray[np.uint8]
 

@@ -76,7 +76,7 @@ def find_markers(
     min_aspect: float = 0.4,
     ambiguity_ratio: float = 0.5,
 ) -> Markers:
-    """Choose each joint's marker among the blobs (see the module doc for the rules).
+    """Choose each joint's marker among the blobs (the rules below).
 
     ``colour_index`` maps a joint name to the class index of its marker colour, e.g.
     ``marker_colour_index(table)``.

@@ -37,7 +37,7 @@ def choose_cache_dir(package_dir: Path, env: Mapping[str, str], *,
                      home: Path | None = None, tmp: Path | None = None,
                      uid: int | None = None) -> tuple[bool, Path | None]:
     """(cache at all, the folder to point numba's ``CACHE_DIR`` at or None for numba's own
-    choice), by the rules of the module docstring. ``home``, ``tmp`` and ``uid`` default to
+    choice), by the rules below. ``home``, ``tmp`` and ``uid`` default to
     this process's.
 
     `choose_cache_dir` decides, in this order:
@@ -77,7 +77,7 @@ def configure() -> bool:
     return cache
 
 
-#: Whether the kernels are cached (see the module docstring).
+#: Whether the kernels are cached (`choose_cache_dir`).
 CACHE = configure()
 
 __all__ = ["APP_DIR", "CACHE", "choose_cache_dir", "configure", "writable_folder"]

@@ -86,8 +86,8 @@ def _predicted(hist: NDArray[np.float64], n_hist: int) -> NDArray[np.float64]:  
 def _frame_step(pix: NDArray[np.float64], areas: NDArray[np.float64], cam: NDArray[np.float64],
                 reg: NDArray[np.float64], state: NDArray[np.float64],
                 dirs: NDArray[np.float64]) -> int:  # pragma: no cover (compiled)
-    """One frame of the method (the module doc), compiled: centres (3, 2) and blob areas (3,)
-    -> unit directions written to ``dirs`` (2, 3); ``state`` updated; a ``STEP_*`` code."""
+    """One frame of the method (`PerspectiveEstimator`), compiled: centres (3, 2) and blob areas
+    (3,) -> unit directions written to ``dirs`` (2, 3); ``state`` updated; a ``STEP_*`` code."""
     fx, fy, cx, cy = cam[0], cam[1], cam[2], cam[3]
     rot = cam[4:13].reshape(3, 3)
     c = cam[13:16]
@@ -235,7 +235,7 @@ class PerspectiveEstimator(StickFigureEstimator):
 
     def wrist_ray(self, markers: Markers) -> WristRay | None:
         """The shoulder on its ray in the registered plane and the wrist marker's ray (the
-        module doc), for a frame whose elbow is hidden."""
+        `PerspectiveEstimator`), for a frame whose elbow is hidden."""
         seen = self._shoulder_and_ray(markers, "wrist")
         if seen is None:
             return None
@@ -260,7 +260,7 @@ class PerspectiveEstimator(StickFigureEstimator):
         return shoulder, rays[1], reg.length
 
     def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
-        """Both roots of the elbow on its ray at l1 from the shoulder (the module doc), as
+        """Both roots of the elbow on its ray at l1 from the shoulder (`PerspectiveEstimator`), as
         the upper arm's directions (2, 3); the closest point when the ray misses (1, 3)."""
         seen = self._shoulder_and_ray(markers, "elbow")
         if seen is None:

@@ -45,7 +45,7 @@ GUARD_SAFETY = 1.05  # the guard's bound (exact) must stay this far below the ar
 
 def guard_area_px(step: int, min_aspect: float) -> float:
     """The largest area of a blob with aspect >= ``min_aspect`` that scanning every ``step``-th
-    row can miss (see the module doc). 0 for ``step`` 1.
+    row can miss (`WindowTracker`). 0 for ``step`` 1.
 
     >>> round(guard_area_px(5, 0.4), 1)
     52.9
@@ -116,7 +116,7 @@ class Tracked:
 
 
 class WindowTracker:
-    """Blobs of the marker colours in tracked windows (see the module doc).
+    """Blobs of the marker colours in tracked windows (`WindowTracker`).
 
     Parameters
     ----------

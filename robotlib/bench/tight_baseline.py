@@ -157,7 +157,7 @@ def joint_marker(mask: NDArray[np.uint8], x_off: int, y_off: int, rules: MarkerR
 
 
 class TightBaselineFinder:
-    """The tight baseline (see the module doc), in the windows it is given.
+    """The tight baseline (below), in the windows it is given.
 
     - **No conversion.** The camera's frame is YUYV (`vision.frame`): seen as a half-width
       four-channel image, each macropixel is ``(Y0, U, Y1, V)``, so one ``inRange`` with the box

@@ -150,7 +150,7 @@ def _ycrcb(data: NDArray[np.uint8]) -> NDArray:
 
 
 class BaselineFinder:
-    """inRange + connected components (see the module doc), in the windows it is given."""
+    """inRange + connected components (`run_vision_bench` says how), in the windows it is given."""
 
     def __init__(self, thresholds: Thresholds, colour_index: dict[str, int],
                  rules: MarkerRules | None = None) -> None:
@@ -406,7 +406,7 @@ def tracking_robustness(table: ColourTable, seed: int = 0) -> dict[str, Any]:
 def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet: bool = False,
                      bench: BenchFrames | None = None, train: BenchFrames | None = None,
                      in_loop: bool = True, robustness: bool = True) -> dict[str, Any]:
-    """Speed and accuracy of the pipeline and the baseline (see the module doc); ``bench`` and
+    """Speed and accuracy of the pipeline and the baseline (below); ``bench`` and
     ``train`` replace the rendered test and training frames (the tests pass a few).
 
     **Frames.** The test frames are the three default figures (registration included) as the

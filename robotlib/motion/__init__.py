@@ -85,9 +85,9 @@ def arm_motion_from_points(
     roles = resolve_roles(traj.names, markers, source=traj.source)
     pts = role_points(traj, roles)
     if frame == "world":
-        upper, lower = arm_directions_in_world(**pts, segments_m=segments_m, source=traj.source)
+        upper, lower = arm_directions_in_world(pts, segments_m=segments_m, source=traj.source)
     else:
-        upper, lower = arm_directions_in_body(**pts)
+        upper, lower = arm_directions_in_body(pts)
     times, upper, lower, gap_filled = resample_directions(
         traj.times_s,
         upper,

@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.motion.roles import RolePoints
+
 _MIN_LENGTH_M = 1e-6  # shorter segments or shoulder spans are degenerate (missing) samples
 
 
@@ -45,17 +47,13 @@ def body_axes(
     return axes
 
 
-def arm_directions_in_body(
-    right_shoulder: NDArray[np.float64],
-    right_elbow: NDArray[np.float64],
-    right_wrist: NDArray[np.float64],
-    left_shoulder: NDArray[np.float64],
-    pelvis: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def arm_directions_in_body(points: RolePoints) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Upper-arm and forearm unit directions (each (N, 3)) in the body frame; NaN if missing."""
-    axes = body_axes(right_shoulder, left_shoulder, pelvis)
-    upper_w = _unit(np.asarray(right_elbow, float) - np.asarray(right_shoulder, float))
-    lower_w = _unit(np.asarray(right_wrist, float) - np.asarray(right_elbow, float))
+    axes = body_axes(points.right_shoulder, points.left_shoulder, points.pelvis)
+    shoulder, elbow, wrist = (np.asarray(p, float) for p in
+                              (points.right_shoulder, points.right_elbow, points.right_wrist))
+    upper_w = _unit(elbow - shoulder)
+    lower_w = _unit(wrist - elbow)
     upper = np.einsum("nij,nj->ni", axes, upper_w)
     lower = np.einsum("nij,nj->ni", axes, lower_w)
     return upper, lower

@@ -34,7 +34,7 @@ def read_c3d(path: str | Path) -> PointTrajectories:
 
 
 def parse_c3d(data: bytes, source: str = "C3D") -> PointTrajectories:
-    """Parse the bytes of a C3D file of any processor layout (see the module docstring).
+    """Parse the bytes of a C3D file of any processor layout .
 
     Checked before the library reads a frame:
 

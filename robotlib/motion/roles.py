@@ -151,8 +151,20 @@ def resolve_roles(
     return RoleMap(**resolved)
 
 
-def role_points(traj: PointTrajectories, roles: RoleMap) -> dict[str, NDArray[np.float64]]:
-    """Each role's (N, 3) trajectory in metres (the mean of its points; NaN where any is)."""
-    return {
+@dataclass(frozen=True)
+class RolePoints:
+    """Each role's (N, 3) trajectory in metres (NaN where missing): what the arm directions are
+    computed from, in the body frame or the world frame."""
+
+    right_shoulder: NDArray[np.float64]
+    right_elbow: NDArray[np.float64]
+    right_wrist: NDArray[np.float64]
+    left_shoulder: NDArray[np.float64]
+    pelvis: NDArray[np.float64]
+
+
+def role_points(traj: PointTrajectories, roles: RoleMap) -> RolePoints:
+    """Each role's trajectory (the mean of its points; NaN where any is)."""
+    return RolePoints(**{
         role: np.mean([traj.point(n) for n in getattr(roles, role)], axis=0) for role in ROLES
-    }
+    })

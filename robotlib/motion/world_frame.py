@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from robotlib.common.errors import BadInput
 from robotlib.motion.body_frame import body_axes
+from robotlib.motion.roles import RolePoints
 
 #: The frames a recorded arm can be expressed in: the torso of each sample, or the world.
 FRAMES = ("body", "world")
@@ -70,17 +71,11 @@ def reach_elbow(wrist: NDArray[np.float64], elbow_hint: NDArray[np.float64],
     return np.asarray(along * axis + radius * side), np.asarray(d * axis)
 
 
-def arm_directions_in_world(
-    right_shoulder: NDArray[np.float64],
-    right_elbow: NDArray[np.float64],
-    right_wrist: NDArray[np.float64],
-    left_shoulder: NDArray[np.float64],
-    pelvis: NDArray[np.float64],
-    segments_m: tuple[float, float],
-    source: str = "recording",
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def arm_directions_in_world(points: RolePoints, segments_m: tuple[float, float],
+                            source: str = "recording"
+                            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Upper-arm and forearm unit directions (each (N, 3)) of the puppet's arm of
-    ``segments_m`` whose hand follows the recorded wrist in the stance frame (module doc);
+    ``segments_m`` whose hand follows the recorded wrist in the stance frame (below);
     NaN where a point is missing.
 
     Raises
@@ -105,8 +100,9 @@ def arm_directions_in_world(
     l1, l2 = (float(x) for x in segments_m)
     if not (np.isfinite(l1) and np.isfinite(l2) and l1 > 0 and l2 > 0):
         raise BadInput(f"segment lengths must be finite and > 0, got {segments_m!r}")
-    rs, re, rw = (np.asarray(p, dtype=float) for p in (right_shoulder, right_elbow, right_wrist))
-    axes = body_axes(rs, left_shoulder, pelvis)
+    rs, re, rw = (np.asarray(p, dtype=float)
+                  for p in (points.right_shoulder, points.right_elbow, points.right_wrist))
+    axes = body_axes(rs, points.left_shoulder, points.pelvis)
     ok = (np.all(np.isfinite(axes), axis=(-2, -1)) & np.all(np.isfinite(rs), axis=1)
           & np.all(np.isfinite(re), axis=1) & np.all(np.isfinite(rw), axis=1))
     if not np.any(ok):
