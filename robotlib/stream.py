@@ -149,13 +149,7 @@ class Publisher:
             self.flush(flush_timeout_s)
         self._stop.set()
         self._thread.join(timeout=self._send_timeout_s + 1.0)
-        while True:  # whatever is left was not sent
-            try:
-                self._queue.get_nowait()
-            except queue.Empty:
-                break
-            self._queue.task_done()
-            self._drop()
+        self._drain_dropping()  # whatever is left was not sent
 
     def __enter__(self) -> Publisher:
         return self
@@ -214,6 +208,7 @@ class Publisher:
         self._disconnect()
 
     def _drain_dropping(self) -> None:
+        """Drop (and count) every message still queued."""
         while True:
             try:
                 self._queue.get_nowait()

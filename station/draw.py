@@ -170,14 +170,9 @@ def hstack(images: Sequence[NDArray[np.uint8]], gap_px: int = 6) -> NDArray[np.u
 
 
 def vstack(images: Sequence[NDArray[np.uint8]], gap_px: int = 6) -> NDArray[np.uint8]:
-    w = max(i.shape[1] for i in images)
-    parts = []
-    for k, i in enumerate(images):
-        if k:
-            parts.append(canvas(gap_px, w))
-        pad = canvas(i.shape[0], w - i.shape[1]) if i.shape[1] < w else None
-        parts.append(i if pad is None else np.hstack([i, pad]))
-    return np.vstack(parts)
+    """One above the other, left-aligned, padded with white: `hstack` of the transposed."""
+    out = hstack([i.swapaxes(0, 1) for i in images], gap_px)
+    return np.ascontiguousarray(out.swapaxes(0, 1))
 
 
 def placeholder(width_px: int, height_px: int, message: str) -> NDArray[np.uint8]:

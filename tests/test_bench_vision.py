@@ -125,38 +125,34 @@ def _yuv_masks(frames, lo, hi, c) -> list[np.ndarray]:
     return out
 
 
-def test_baseline_accuracy_is_that_of_its_thresholds(table, frames, result) -> None:
+def _old_baseline_masks(frames, lo: list[int], hi: list[int], c: int) -> list[np.ndarray]:
+    """The first baseline's masks: YUYV -> BGR -> YCrCb, then ``cv2.inRange``."""
+    lo_a, hi_a = np.array(lo, np.uint8), np.array(hi, np.uint8)
+    masks = []
+    for f in frames:
+        ycc = cv2.cvtColor(cv2.cvtColor(f.data, cv2.COLOR_YUV2BGR_YUYV), cv2.COLOR_BGR2YCrCb)
+        masks.append(np.where(cv2.inRange(ycc, lo_a, hi_a) > 0, c, 0))
+    return masks
+
+
+@pytest.mark.parametrize(("side", "space", "masks_of"), [
+    ("baseline_accuracy", "yuv", _yuv_masks),
+    ("old_baseline_accuracy", "ycrcb", _old_baseline_masks)])
+def test_a_baselines_accuracy_is_that_of_its_thresholds(table, frames, result, side, space,
+                                                        masks_of) -> None:
     test, _ = frames
-    base = result["baseline_accuracy"]
+    base = result[side]
     for joint in JOINTS:
         name = MARKER_COLOURS[joint]
         th = base["thresholds"][joint]
         c = table.class_index(name)
-        p, r = _precision_recall(_yuv_masks(test.frames, th["lo_yuv"], th["hi_yuv"], c),
+        p, r = _precision_recall(masks_of(test.frames, th[f"lo_{space}"], th[f"hi_{space}"], c),
                                  test.labels, c)
         assert base["colour"][name]["precision"] == pytest.approx(p)
         assert base["colour"][name]["recall"] == pytest.approx(r)
     assert base["blob_centre_error_px"]["markers"] > 0
-    assert "training frames" in base["fitted_on"]
-
-
-def test_old_baseline_accuracy_is_that_of_its_thresholds(table, frames, result) -> None:
-    test, _ = frames
-    base = result["old_baseline_accuracy"]
-    for joint in JOINTS:
-        name = MARKER_COLOURS[joint]
-        th = base["thresholds"][joint]
-        lo, hi = np.array(th["lo_ycrcb"], np.uint8), np.array(th["hi_ycrcb"], np.uint8)
-        c = table.class_index(name)
-        masks = []
-        for f in test.frames:
-            ycc = cv2.cvtColor(cv2.cvtColor(f.data, cv2.COLOR_YUV2BGR_YUYV),
-                               cv2.COLOR_BGR2YCrCb)
-            masks.append(np.where(cv2.inRange(ycc, lo, hi) > 0, c, 0))
-        p, r = _precision_recall(masks, test.labels, c)
-        assert base["colour"][name]["precision"] == pytest.approx(p)
-        assert base["colour"][name]["recall"] == pytest.approx(r)
-    assert base["blob_centre_error_px"]["markers"] > 0
+    if side == "baseline_accuracy":
+        assert "training frames" in base["fitted_on"]
 
 
 def test_the_tight_baseline_finds_the_pipelines_markers(table, frames, result) -> None:

@@ -47,6 +47,13 @@ def bare_cluster(tmp_path):
     c.stop()
 
 
+def evaluate_on(cluster, out) -> subprocess.Popen[str]:
+    """`robotlib evaluate` of the test grid on an existing cluster into ``out``, running."""
+    return subprocess.Popen(evaluate_cmd(*GRID, "--scheduler", str(cluster.address), "--out",
+                                         str(out)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
 def test_an_existing_cluster_gives_the_same_table_as_a_local_one(tmp_path, cluster):
     remote = run(*GRID, "--scheduler", str(cluster.address), "--out", str(tmp_path / "remote"))
     assert remote.returncode == 0, remote.stderr
@@ -65,9 +72,7 @@ def test_an_existing_cluster_gives_the_same_table_as_a_local_one(tmp_path, clust
 
 def test_a_worker_killed_mid_run_has_its_cell_retried(tmp_path, bare_cluster):
     out = tmp_path / "eval"
-    proc = subprocess.Popen(evaluate_cmd(*GRID, "--scheduler", str(bare_cluster.address),
-                                         "--out", str(out)),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = evaluate_on(bare_cluster, out)
     try:
         names = {}
         with bare_cluster.client() as client:
@@ -137,9 +142,7 @@ def test_a_killed_evaluation_resumes_and_runs_no_cell_twice(tmp_path):
 
 def test_a_lost_scheduler_ends_the_run_in_one_line_and_resume_continues(tmp_path, cluster):
     out = tmp_path / "eval"
-    proc = subprocess.Popen(evaluate_cmd(*GRID, "--scheduler", str(cluster.address),
-                                         "--out", str(out)),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = evaluate_on(cluster, out)
     try:
         wait_for(lambda: finished_cells(out), 300, "the first finished cell")
         cluster.procs[0].kill()  # the scheduler

@@ -204,32 +204,27 @@ def _foreign_log(path: Path, profile: str, fields: dict[str, str] | None) -> Non
         w.finish()
 
 
-def test_rejects_mcap_files_that_are_not_ours(tmp_path: Path) -> None:
-    _foreign_log(tmp_path / "ros.mcap", "ros2", None)
-    with pytest.raises(BadInput, match="not an imitation log"):
-        LogReader(tmp_path / "ros.mcap")
-    _foreign_log(tmp_path / "nometa.mcap", S.PROFILE, None)
-    with pytest.raises(BadInput, match="metadata record is gone or damaged"):
-        LogReader(tmp_path / "nometa.mcap")
+def _signed(fields: dict[str, str]) -> dict[str, str]:
+    """The log's metadata fields with their right CRC."""
+    return {**fields, "crc32": S.metadata_crc(S.PROFILE, LIBRARY, fields)}
 
 
-def test_rejects_unknown_format_version(tmp_path: Path) -> None:
-    fields = {"format_version": "99"}
-    fields["crc32"] = S.metadata_crc(S.PROFILE, LIBRARY, fields)
-    _foreign_log(tmp_path / "v99.mcap", S.PROFILE, fields)
-    with pytest.raises(BadInput, match="version '99' is not supported"):
-        LogReader(tmp_path / "v99.mcap")
-    fields = {"format_version": "1", "crc32": "00000000"}
-    _foreign_log(tmp_path / "badcrc.mcap", S.PROFILE, fields)
-    with pytest.raises(BadInput, match="fails its CRC"):
-        LogReader(tmp_path / "badcrc.mcap")
+@pytest.mark.parametrize(("profile", "fields", "message"), [
+    ("ros2", None, "not an imitation log"),
+    (S.PROFILE, None, "metadata record is gone or damaged"),
+    (S.PROFILE, _signed({"format_version": "99"}), "version '99' is not supported"),
+    (S.PROFILE, {"format_version": "1", "crc32": "00000000"}, "fails its CRC"),
+])
+def test_rejects_mcap_files_that_are_not_ours_or_of_another_version(
+        tmp_path: Path, profile: str, fields: dict[str, str] | None, message: str) -> None:
+    _foreign_log(tmp_path / "other.mcap", profile, fields)
+    with pytest.raises(BadInput, match=message):
+        LogReader(tmp_path / "other.mcap")
 
 
 def test_rejects_channels_of_other_topics_or_schemas(tmp_path: Path) -> None:
     """A log with our header whose chunks carry a foreign channel is damaged from there."""
-    fields = {"format_version": "1"}
-    fields["crc32"] = S.metadata_crc(S.PROFILE, LIBRARY, fields)
-    _foreign_log(tmp_path / "f.mcap", S.PROFILE, fields)  # schema name "x", not ours
+    _foreign_log(tmp_path / "f.mcap", S.PROFILE, _signed({"format_version": "1"}))  # schema "x"
     with LogReader(tmp_path / "f.mcap") as log, pytest.raises(BadInput, match="wrong schema"):
         log.info  # noqa: B018
 

@@ -287,3 +287,19 @@ def test_a_pen_that_left_no_ink_is_no_drawing_not_the_hand_path() -> None:
         host.dispatch(Message("/robot/joint_state", i * 10**7, {
             "names": names, "positions_rad": [0.3 + 0.01 * i, -0.5, 0.5, 0.8]}))
     assert "drawn by the robot (hand, no pen): 30 points" in host.render("drawing").text
+
+
+def test_views_stack_top_aligned_side_by_side_and_left_aligned_one_above_the_other() -> None:
+    from station import draw
+
+    a = np.full((2, 3, 3), 10, np.uint8)
+    b = np.full((4, 1, 3), 20, np.uint8)
+    white = np.array(draw.BG, np.uint8)
+    side = draw.hstack([a, b], gap_px=2)
+    assert side.shape == (4, 6, 3)
+    assert (side[:2, :3] == 10).all() and (side[2:, :3] == white).all()  # padded below
+    assert (side[:, 3:5] == white).all() and (side[:, 5] == 20).all()
+    tall = draw.vstack([a, b], gap_px=1)
+    assert tall.shape == (7, 3, 3) and tall.flags.c_contiguous
+    assert (tall[:2] == 10).all() and (tall[2] == white).all()
+    assert (tall[3:, 0] == 20).all() and (tall[3:, 1:] == white).all()  # padded to the right

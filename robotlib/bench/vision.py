@@ -587,23 +587,27 @@ def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet:
         "tracking": counts,
         "tracking_robustness": robust,
         "baseline_accuracy": {
-            "colour": base_colour,
-            "blob_centre_error_px": _centre_summary(centre_errors(
-                [x.markers for x in base_passes[0]], bench.truth_centres)),
-            "stick_error_deg": {"perspective": stick_errors(base_passes[0], bench)},
-            "thresholds": {j: {"lo_yuv": lo.tolist(), "hi_yuv": hi.tolist()}
-                           for j, (lo, hi) in zip(JOINTS, baseline.thresholds, strict=True)},
+            **_baseline_accuracy(base_colour, base_passes[0], baseline.thresholds, "yuv", bench),
             "fitted_on": f"{len(train_frames)} training frames (random poses), not the test "
                          "frames",
         },
-        "old_baseline_accuracy": {
-            "colour": old_colour,
-            "blob_centre_error_px": _centre_summary(centre_errors(
-                [x.markers for x in old_passes[0]], bench.truth_centres)),
-            "stick_error_deg": {"perspective": stick_errors(old_passes[0], bench)},
-            "thresholds": {j: {"lo_ycrcb": lo.tolist(), "hi_ycrcb": hi.tolist()}
-                           for j, (lo, hi) in zip(JOINTS, old.thresholds, strict=True)},
-        },
+        "old_baseline_accuracy": _baseline_accuracy(old_colour, old_passes[0], old.thresholds,
+                                                    "ycrcb", bench),
+    }
+
+
+def _baseline_accuracy(colour: dict[str, Any], first_pass: list[Any],
+                       thresholds: Sequence[tuple[NDArray[Any], NDArray[Any]]], space: str,
+                       bench: BenchFrames) -> dict[str, Any]:
+    """A baseline's accuracy: colour, blob centres and stick figure on its first pass, and the
+    colour boxes it used (``space``: the colour space they are in)."""
+    return {
+        "colour": colour,
+        "blob_centre_error_px": _centre_summary(centre_errors(
+            [x.markers for x in first_pass], bench.truth_centres)),
+        "stick_error_deg": {"perspective": stick_errors(first_pass, bench)},
+        "thresholds": {j: {f"lo_{space}": lo.tolist(), f"hi_{space}": hi.tolist()}
+                       for j, (lo, hi) in zip(JOINTS, thresholds, strict=True)},
     }
 
 
