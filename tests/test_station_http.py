@@ -366,3 +366,35 @@ def test_host_policy_and_the_exposure_warning(capsys: pytest.CaptureFixture[str]
     warn_if_exposed("web page", "0.0.0.0", 8765)
     err = capsys.readouterr().err
     assert "WARNING" in err and "no authentication" in err and len(err.splitlines()) == 1
+
+
+def test_the_server_counts_and_closes_connections_through_waitress_public_names() -> None:
+    """`HttpServer` relies on waitress's `active_channels`, `readable` and `close` (no private
+    name): open connections are counted there, the connection limit is waitress's own, and a
+    shutdown closes every connection and ends the poll loop."""
+    from station.http import HttpServer
+
+    def app(environ: dict[str, Any], start_response: Any) -> list[bytes]:
+        start_response("200 OK", [("Content-Type", "text/plain")])
+        return [b"ok"]
+
+    server = HttpServer(app, 0, "127.0.0.1", connection_limit=6)
+    server.start()
+    clients = [socket.create_connection(("127.0.0.1", server.port), timeout=5) for _ in range(3)]
+    try:
+        deadline = time.monotonic() + 10
+        while len(server._server.active_channels) < 3 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(server._server.active_channels) == 3
+        assert server._server.readable()  # 3 channels + listener + trigger < the limit of 6
+        clients.append(socket.create_connection(("127.0.0.1", server.port), timeout=5))
+        while len(server._server.active_channels) < 4 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not server._server.readable()  # at waitress's limit: no more accepting
+        server.shutdown()
+        assert not server.alive()
+        for c in clients:  # every connection closed by the server
+            assert c.recv(1) == b""
+    finally:
+        for c in clients:
+            c.close()

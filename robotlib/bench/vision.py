@@ -406,51 +406,18 @@ def tracking_robustness(table: ColourTable, seed: int = 0) -> dict[str, Any]:
 def run_vision_bench(table: ColourTable, seed: int = 0, repeats: int = 5, quiet: bool = False,
                      bench: BenchFrames | None = None, train: BenchFrames | None = None,
                      in_loop: bool = True, robustness: bool = True) -> dict[str, Any]:
-    """Speed and accuracy of the pipeline and the baseline (below); ``bench`` and
-    ``train`` replace the rendered test and training frames (the tests pass a few).
+    """Speed and accuracy of the pipeline and the baselines (the README's vision section says
+    what each side does, with its figures); ``bench`` and ``train`` replace the rendered test
+    and training frames (the tests pass a few).
 
-    **Frames.** The test frames are the three default figures (registration included) as the
-    robot's camera sees them with the default sensor noise. The colour table was trained on random
-    poses from another seed; the baseline's thresholds are fitted on training frames of their own
-    (random poses, `robotlib.training.labelled_frames`, seed ``seed + TRAIN_SEED_OFFSET``), never
-    on the test frames.
-
-    **Pipeline.** `robotlib.pipeline.stick_figure.VisionSource` with the perspective method, as
-    `robotlib imitate` runs it: whole frames while registering, then tracked windows
-    (`robotlib.pipeline.markers.MarkerFinder`), the stick figure per frame. A frame's time is the
-    `PerceivedFrame.seconds` the job reports too; its stages are the lookup (colour table), blobs
-    (labelling and ellipses), markers (rules, tracking book-keeping) and stick figure.
-
-    **Baselines.** Both are the same job with OpenCV in place of the colour table and the blob
-    step, given every advantage the pipeline has: the same windows on the same frames (the
-    pipeline's, frame by frame; the whole frame, cropped to each colour's bounding box, where the
-    pipeline classified it whole), the same marker rules and the same stick-figure step. Neither
-    pays for the pipeline's guard (the row scan that proves a tracked answer equals the whole
-    frame's).
-
-    - ``baseline``, the tight one (`robotlib.bench.tight_baseline`): ``cv2.inRange`` on the YUYV
-      macropixels with no colour conversion, ``cv2.connectedComponentsWithStats`` per colour, the
-      marker's moments without per-blob Python. The ratio is against it.
-    - ``old_baseline``, the first one, kept because the difference says what Python glue costs
-      beside OpenCV's own work: ``cv2.cvtColor`` YUYV -> BGR -> YCrCb of each window (six
-      conversions a tracked frame), ``cv2.inRange`` on YCrCb boxes, connected components, then the
-      project's per-blob Python (`vision.blobs.component_blobs`, `vision.markers.find_markers`).
-
-    Each side's ``does`` string in the result says the same in a line. The baselines run with
-    OpenCV on one thread (``OPENCV_THREADS``), as the pipeline runs on one core.
-
-    **Timing.** Every pass runs the figures in order with fresh sources; frames are timed one by
-    one, over ``repeats`` passes, and reported as median and 95th percentile of all of them; cold
-    is the first frame after each figure's registration. ``in_loop`` is
-    ``timing.perception_ms_per_frame`` of a `robotlib imitate` run of the circle (the job's own
-    mean over all its frames, registration included), beside ``job_mean``, the same mean over the
-    benchmark's circle frames; ``in_loop_median`` is the job's median after registration, beside
-    ``job_median``, the benchmark's over the same frames. The job renders the camera's frames first
-    and perceives them back to back, as from a camera's buffer (`robotlib.pipeline.job.watch`):
-    rendered between two frames, the renderer evicts the caches of the core that perceives, and
-    waiting idle for a frame leaves it as cold. ``flushed`` repeats the passes with a buffer larger
-    than the caches written between frames, which is what a renderer on the perceiving core costs
-    (``job_mean_flushed``: the job's mean under that condition). Nothing here asserts a time.
+    The test frames are the three default figures as the robot's camera sees them; the
+    baselines' colour boxes are fitted on training frames of their own (seed ``seed +
+    TRAIN_SEED_OFFSET``), never on the test frames. Frames are timed one by one over
+    ``repeats`` passes (median and p95 of all; cold: the first frame after registration).
+    ``in_loop`` is the perception time of a `robotlib imitate` run of the circle, beside
+    ``job_mean`` (the same mean over the bench's circle frames) and ``in_loop_median`` beside
+    ``job_median``; ``flushed`` repeats the passes with the caches evicted between frames, what
+    a renderer on the perceiving core costs. Nothing here asserts a time.
     """
     if bench is None:
         bench = render_bench_frames(table, seed, quiet)

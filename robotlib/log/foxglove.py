@@ -157,6 +157,18 @@ class Context:
 # metrics.json (optional)   /metrics                    imitation.Metrics (at the log's end)
 # ========================  ==========================  ===================================
 
+# Frames: ``view`` is the view frame V (DESIGN.md §4; the robot's torso frame, x forward, y
+# left, z up) and the scenes' frame; ``camera`` is the camera's optical frame (x right, y
+# down, z forward) placed by the camera model each frame carries. Image annotations are in
+# Foxglove's pixel convention (0, 0 is the top-left *corner*), ours plus half a pixel. The
+# stick figures are drawn where they are: the true arm at its true marker centres, the robot's
+# arm from its forward model (`robotlib.robots.load_robot(name).arm("right").points(q)`, the
+# robot named by the log's ``imitation_config`` metadata unless given), and the perceived
+# figure, which is only directions, from the true shoulder with the true segment lengths (or,
+# without ground truth, from `DEFAULT_SHOULDER_M` with the demonstrator's nominal lengths).
+# Plot records hold angles by name, in degrees and radians, so that Foxglove's Plot panel
+# takes e.g. ``/plot/joint_state.positions_deg.RShoulderPitch``.
+
 Converter = Callable[[dict[str, Any], int, Context], list[Out]]
 CONVERTERS: dict[str, list[Converter]] = {}
 
@@ -548,18 +560,6 @@ def export_foxglove(src: str | os.PathLike[str], out: str | os.PathLike[str], *,
                     robot: str | None = None, partial: bool = False,
                     chunk_bytes: int = 4 * 1024 * 1024) -> ExportResult:
     """Write the Foxglove export of the log ``src`` to ``out`` (channels: `CONVERTERS`).
-
-    Frames: ``view`` is the view frame V (DESIGN.md §4; the robot's torso frame, x forward, y
-    left, z up) and the scenes' frame; ``camera`` is the camera's optical frame (x right, y
-    down, z forward) placed by the camera model each frame carries. Image annotations are in
-    Foxglove's pixel convention (0, 0 is the top-left *corner*), ours plus half a pixel. The
-    stick figures are drawn where they are: the true arm at its true marker centres, the robot's
-    arm from its forward model (`robotlib.robots.load_robot(name).arm("right").points(q)`, the
-    robot named by the log's ``imitation_config`` metadata unless given), and the perceived
-    figure, which is only directions, from the true shoulder with the true segment lengths (or,
-    without ground truth, from `DEFAULT_SHOULDER_M` with the demonstrator's nominal lengths).
-    Plot records hold angles by name, in degrees and radians, so that Foxglove's Plot panel
-    takes e.g. ``/plot/joint_state.positions_deg.RShoulderPitch``.
 
     ``metrics`` is a metrics.json to add (default: the one `find_metrics` finds, if any).
     A damaged (recovered) log is BadInput unless ``partial``, which exports what is readable.

@@ -155,6 +155,24 @@ class _Channel:
     schema_id: int
 
 
+@dataclass
+class _Scan:
+    """What one scan of a log's chunks has found so far (`LogReader._walk`)."""
+
+    problems: list[str]  # damage that cost no message
+    crc: int | None  # the data-section CRC so far; None once damage was stepped over
+    data_end: int  # where the data section ends
+    chunks: list[ChunkInfo] = field(default_factory=list)
+    counts: dict[int, list[int]] = field(default_factory=dict)  # channel -> [n, first, last ns]
+    frame_times: list[int] = field(default_factory=list)
+    frame_size: tuple[int, int] | None = None
+    seqs: SequenceAccount = field(default_factory=SequenceAccount)
+    last_seq: dict[int, int] = field(default_factory=dict)  # channel -> last sequence kept
+    lost: list[LostStretch] = field(default_factory=list)
+    stats: dict[int, int] | None = None  # the summary's per-channel counts, if intact
+    last_ns: int | None = None  # the last message kept
+
+
 class _ChunkParser:
     """Decompresses and checks chunks; remembers the schemas and channels seen so far."""
 
@@ -559,92 +577,102 @@ class LogReader:
         pos = self._data_start
         problems: list[str] = list(self._head_problems)  # damage that cost no message
         # the data-section CRC so far; None once damage was stepped over
-        crc = None if problems else zlib.crc32(self._read_at(0, pos))
+        scan = _Scan(problems, None if problems else zlib.crc32(self._read_at(0, pos)),
+                     data_end=self._size)
         parser = _ChunkParser()
-        chunks: list[ChunkInfo] = []
-        counts: dict[int, list[int]] = {}  # channel -> [count, first_ns, last_ns]
-        frame_times: list[int] = []
-        frame_size: tuple[int, int] | None = None
-        seqs = SequenceAccount()
-        last_seq: dict[int, int] = {}  # channel -> the last sequence number kept
-        lost: list[LostStretch] = []
-        stats: dict[int, int] | None = None
-        last_ns: int | None = None
-        data_end = self._size
         while True:
             try:
                 op, body, end = self._record(pos, MAX_RECORD_BYTES)
                 if op == Opcode.CHUNK:
-                    h0, h1, records = parser.parse(body)
-                    runs = _sequence_runs(records)
-                    if runs is None:
-                        seqs.reliable = False  # not numbered one by one by the writer
-                    t0, t1 = records[0][1], records[-1][1]  # CRC-checked, unlike the header
-                    why = _out_of_order(t0, last_ns, runs or {}, last_seq)
-                    if why is not None:
-                        x = LostStretch(pos, end, f"the chunk at byte {pos} is intact but {why}",
-                                  last_ns, content=runs or {})
-                        lost.append(x)
-                        seqs.lost(x)
-                        at, pos = pos, end  # damage in its index starts at its end
-                        pos, crc = self._after_index(at, end, parser, body, crc, problems)
-                        continue
-                    if (h0, h1) != (t0, t1):
-                        problems.append(f"the chunk at byte {pos} has a damaged time range in "
-                                        "its header (its messages are CRC-checked and kept)")
-                    for cid, log_ns, _seq, data in records:
-                        c = counts.setdefault(cid, [0, log_ns, log_ns])
-                        c[0] += 1
-                        c[2] = log_ns
-                        if parser.channels[cid].topic == T.FRAME:
-                            frame_times.append(log_ns)
-                            if frame_size is None:
-                                frame_size = self._frame_size(data)
-                    for cid, (_, seq_end) in (runs or {}).items():
-                        last_seq[cid] = seq_end - 1
-                    for x in reversed(lost):
-                        if x.before_ns is not None:
-                            break
-                        x.before_ns = t0
-                    last_ns = t1
-                    chunk = ChunkInfo(pos, end, t0, t1, len(records))
-                    chunks.append(chunk)
-                    seqs.kept(KeptChunk(pos, t0, t1, runs or {}))
-                    yield chunk, records, parser
+                    kept = self._chunk(scan, parser, pos, end, body)
+                    if kept is not None:
+                        yield kept[0], kept[1], parser
                     at, pos = pos, end  # damage in its index starts at its end
-                    pos, crc = self._after_index(at, end, parser, body, crc, problems)
+                    pos, scan.crc = self._after_index(at, end, parser, body, scan.crc,
+                                                      scan.problems)
                     continue
                 if op == Opcode.DATA_END:
                     b = _Body(body)
                     stored_crc = b.u32()
                     b.done()
-                    if crc is not None and stored_crc != crc:
-                        problems.append("the data-section CRC does not match (a record "
-                                        "outside the chunks is damaged; the messages come "
-                                        "from CRC-checked chunks)")
-                    data_end = pos
-                    end_problems, stats = self._check_end(end)
-                    problems += end_problems
+                    if scan.crc is not None and stored_crc != scan.crc:
+                        scan.problems.append("the data-section CRC does not match (a record "
+                                             "outside the chunks is damaged; the messages come "
+                                             "from CRC-checked chunks)")
+                    scan.data_end = pos
+                    end_problems, scan.stats = self._check_end(end)
+                    scan.problems += end_problems
                     break
                 raise _Damage(f"unexpected record opcode 0x{op:02x}")
             except _Damage as exc:
-                reason = str(exc) if "at byte" in str(exc) else f"record at byte {pos}: {exc}"
-                nxt = self._next_chunk(pos + 1)
-                summary = None if nxt is not None else self._summary_from_footer(pos)
-                stop = nxt if nxt is not None else summary if summary is not None else self._size
-                if lost and lost[-1].end_byte == pos and lost[-1].content is None:
-                    lost[-1].end_byte = stop  # no good chunk since: one stretch
-                else:
-                    lost.append(LostStretch(pos, stop, reason, last_ns))
-                    seqs.lost(lost[-1])
-                crc = None
+                nxt = self._step_over(scan, pos, exc)
                 if nxt is None:
-                    if summary is not None:  # the data section's end, found from the footer
-                        data_end = summary
-                        end_problems, stats = self._check_end(summary + _DATA_END_BYTES)
-                        problems += end_problems
                     break
                 pos = nxt
+        self._finish(scan, parser, pos)
+
+    def _chunk(self, scan: _Scan, parser: _ChunkParser, pos: int, end: int, body: memoryview
+               ) -> tuple[ChunkInfo, list[Any]] | None:
+        """Parse and check the chunk [pos, end) and account for it: kept (its info and
+        records), or intact but out of order (None: its messages are counted as lost)."""
+        h0, h1, records = parser.parse(body)
+        runs = _sequence_runs(records)
+        if runs is None:
+            scan.seqs.reliable = False  # not numbered one by one by the writer
+        t0, t1 = records[0][1], records[-1][1]  # CRC-checked, unlike the header
+        why = _out_of_order(t0, scan.last_ns, runs or {}, scan.last_seq)
+        if why is not None:
+            x = LostStretch(pos, end, f"the chunk at byte {pos} is intact but {why}",
+                            scan.last_ns, content=runs or {})
+            scan.lost.append(x)
+            scan.seqs.lost(x)
+            return None
+        if (h0, h1) != (t0, t1):
+            scan.problems.append(f"the chunk at byte {pos} has a damaged time range in its "
+                                 "header (its messages are CRC-checked and kept)")
+        for cid, log_ns, _seq, data in records:
+            c = scan.counts.setdefault(cid, [0, log_ns, log_ns])
+            c[0] += 1
+            c[2] = log_ns
+            if parser.channels[cid].topic == T.FRAME:
+                scan.frame_times.append(log_ns)
+                if scan.frame_size is None:
+                    scan.frame_size = self._frame_size(data)
+        for cid, (_, seq_end) in (runs or {}).items():
+            scan.last_seq[cid] = seq_end - 1
+        for x in reversed(scan.lost):
+            if x.before_ns is not None:
+                break
+            x.before_ns = t0
+        scan.last_ns = t1
+        chunk = ChunkInfo(pos, end, t0, t1, len(records))
+        scan.chunks.append(chunk)
+        scan.seqs.kept(KeptChunk(pos, t0, t1, runs or {}))
+        return chunk, records
+
+    def _step_over(self, scan: _Scan, pos: int, exc: _Damage) -> int | None:
+        """Record the damage at ``pos`` as a lost stretch up to the next intact chunk; where the
+        scan goes on (None: at the end of the data section, found from the footer if it can)."""
+        reason = str(exc) if "at byte" in str(exc) else f"record at byte {pos}: {exc}"
+        nxt = self._next_chunk(pos + 1)
+        summary = None if nxt is not None else self._summary_from_footer(pos)
+        stop = nxt if nxt is not None else summary if summary is not None else self._size
+        lost = scan.lost
+        if lost and lost[-1].end_byte == pos and lost[-1].content is None:
+            lost[-1].end_byte = stop  # no good chunk since: one stretch
+        else:
+            lost.append(LostStretch(pos, stop, reason, scan.last_ns))
+            scan.seqs.lost(lost[-1])
+        scan.crc = None
+        if nxt is None and summary is not None:  # the data section's end, found from the footer
+            scan.data_end = summary
+            end_problems, scan.stats = self._check_end(summary + _DATA_END_BYTES)
+            scan.problems += end_problems
+        return nxt
+
+    def _finish(self, scan: _Scan, parser: _ChunkParser, pos: int) -> None:
+        """Set `_info` from the scan: what was read, and what was lost (`Recovery`)."""
+        chunks, lost, problems = scan.chunks, scan.lost, scan.problems
         if not chunks:
             where = lost[0].start_byte if lost else pos
             why = lost[0].reason if lost else "no chunk"
@@ -654,7 +682,7 @@ class LogReader:
         self._schemas, self._channels = parser.schemas, parser.channels
         topic_of = {c: ch.topic for c, ch in parser.channels.items()}
         stretches = []
-        for x in seqs.finish(stats, data_end):
+        for x in scan.seqs.finish(scan.stats, scan.data_end):
             frozen = x.freeze(topic_of)
             if frozen.messages == 0 and frozen.frames == (0, 0):  # damage that cost nothing
                 problems.append(f"bytes {x.start_byte}-{x.end_byte}: {x.reason} (no message "
@@ -663,17 +691,17 @@ class LogReader:
                 stretches.append(frozen)
         topics = tuple(TopicInfo(parser.channels[c].topic,
                                  T.BY_NAME[parser.channels[c].topic].schema_name,
-                                 n, t0, t1) for c, (n, t0, t1) in sorted(counts.items()))
+                                 n, t0, t1) for c, (n, t0, t1) in sorted(scan.counts.items()))
         start_ns = chunks[0].start_ns if chunks else None
         n_read = sum(c.n_messages for c in chunks)
         recovery = None
         if stretches or problems:
             recovery = Recovery(self._size, tuple(stretches), tuple(problems), n_read,
-                                len(frame_times), last_ns, start_ns)
+                                len(scan.frame_times), scan.last_ns, start_ns)
         self._info = LogInfo(self.path, self._size, self._version, self._library,
                              self._metadata, topics, tuple(chunks), n_read,
-                             start_ns, chunks[-1].end_ns if chunks else None, frame_size,
-                             tuple(frame_times), recovery)
+                             start_ns, chunks[-1].end_ns if chunks else None, scan.frame_size,
+                             tuple(scan.frame_times), recovery)
 
     def _after_index(self, pos: int, end: int, parser: _ChunkParser, body: memoryview,
                      crc: int | None, problems: list[str]) -> tuple[int, int | None]:
