@@ -2,15 +2,11 @@
 the fix for its failed depth estimate), DESIGN.md §4.
 
 Marker centres are back-projected to rays in V. At registration the arm lies in a plane
-x = const of V; we put that plane at unit distance ahead of the camera (x_V = c_x + 1), which
-fixes an arbitrary scale that cancels out of all directions, and record the segment lengths
-l1, l2 and each marker's range and blob area. Per frame the shoulder goes on its ray in the
-registered plane; the elbow on its ray at distance l1 from the shoulder; the wrist on its ray at
-l2 from the elbow. Each is a quadratic ``t^2 + 2 b t + c = 0`` along the ray with two roots,
-the near and the far one: the depth ambiguity of thesis Fig. 4.15, resolved per segment by the
-filter of `vision.depth_branch`. When the ray misses the sphere (discriminant < 0, from noise)
-the closest point on the ray is taken, the segment is then perpendicular to the line of sight,
-the frame is flagged ``ray_missed``, and the branch belief is reset to 50/50.
+x = const of V, put at unit distance ahead of the camera (a scale that cancels out of all
+directions). Per frame each joint goes on its ray at its segment's length from its parent: a
+quadratic along the ray with a near and a far root, the depth ambiguity of thesis Fig. 4.15,
+resolved per segment by `vision.depth_branch`. `PerspectiveEstimator`'s docstring has the
+details (registration, a ray that misses).
 """
 
 from __future__ import annotations
@@ -90,8 +86,8 @@ def _predicted(hist: NDArray[np.float64], n_hist: int) -> NDArray[np.float64]:  
 def _frame_step(pix: NDArray[np.float64], areas: NDArray[np.float64], cam: NDArray[np.float64],
                 reg: NDArray[np.float64], state: NDArray[np.float64],
                 dirs: NDArray[np.float64]) -> int:  # pragma: no cover (compiled)
-    """One frame of the method (the module doc), compiled: centres (3, 2) and blob areas (3,)
-    -> unit directions written to ``dirs`` (2, 3); ``state`` updated; a ``STEP_*`` code."""
+    """One frame of the method (`PerspectiveEstimator`), compiled: centres (3, 2) and blob areas
+    (3,) -> unit directions written to ``dirs`` (2, 3); ``state`` updated; a ``STEP_*`` code."""
     fx, fy, cx, cy = cam[0], cam[1], cam[2], cam[3]
     rot = cam[4:13].reshape(3, 3)
     c = cam[13:16]
@@ -172,7 +168,7 @@ def warm_up() -> None:
 
 
 class PerspectiveEstimator(StickFigureEstimator):
-    """Our method (see the module doc).
+    """Our method: the stick figure through the camera model, with the depth branch filtered.
 
     Parameters
     ----------
@@ -181,6 +177,17 @@ class PerspectiveEstimator(StickFigureEstimator):
     n_register, min_log_area_sd : as `StickFigureEstimator`.
     switch_scale_deg, area_weight, motion_scale_deg : the branch filter's
         `vision.depth_branch.BranchModel`.
+
+    At registration the arm lies in a plane x = const of V; we put that plane at unit distance
+    ahead of the camera (x_V = c_x + 1), which fixes an arbitrary scale that cancels out of all
+    directions, and record the segment lengths l1, l2 and each marker's range and blob area. Per
+    frame the shoulder goes on its ray in the registered plane; the elbow on its ray at distance
+    l1 from the shoulder; the wrist on its ray at l2 from the elbow. Each is a quadratic ``t^2 +
+    2 b t + c = 0`` along the ray with two roots, the near and the far one: the depth ambiguity
+    of thesis Fig. 4.15, resolved per segment by the filter of `vision.depth_branch`. When the
+    ray misses the sphere (discriminant < 0, from noise) the closest point on the ray is taken,
+    the segment is then perpendicular to the line of sight, the frame is flagged ``ray_missed``,
+    and the branch belief is reset to 50/50.
     """
 
     method = "perspective"
@@ -228,7 +235,7 @@ class PerspectiveEstimator(StickFigureEstimator):
 
     def wrist_ray(self, markers: Markers) -> WristRay | None:
         """The shoulder on its ray in the registered plane and the wrist marker's ray (the
-        module doc), for a frame whose elbow is hidden."""
+        `PerspectiveEstimator`), for a frame whose elbow is hidden."""
         seen = self._shoulder_and_ray(markers, "wrist")
         if seen is None:
             return None
@@ -253,7 +260,7 @@ class PerspectiveEstimator(StickFigureEstimator):
         return shoulder, rays[1], reg.length
 
     def upper_directions(self, markers: Markers) -> NDArray[np.float64]:
-        """Both roots of the elbow on its ray at l1 from the shoulder (the module doc), as
+        """Both roots of the elbow on its ray at l1 from the shoulder (`PerspectiveEstimator`), as
         the upper arm's directions (2, 3); the closest point when the ray misses (1, 3)."""
         seen = self._shoulder_and_ray(markers, "elbow")
         if seen is None:

@@ -4,24 +4,9 @@
 robot, the demonstrator and the boards from `sim_models/urdf`, moves the kinematic demonstrator,
 and renders a robot's camera: RGB, which marker each pixel shows (from the segmentation
 buffer), and the markers' true 3-D positions. `PyBulletBackend` drives one arm of a robot in
-the world with position control, its limits and a joint speed limit.
-
-The simulation is the experiment (DESIGN.md §15): gravity is on; every motor is position
-controlled with its joint's effort limit (the robot description's, from the official URDF for
-the Nao), and holds the joints it is not told to move; the robot stands with a fixed base. A
-robot with a pen in its description carries it: the tip slides in the barrel on a prismatic
-joint, pushed out by a spring applied at every physics step (preload + rate x compression,
-damped), so pressing on a board gives a bounded force; the tip is the pen's only collision
-shape. With a board in the world, every physics step records the tip's contact with it (force,
-point, penetration): the pen trace the drawing is read from.
-
-A robot whose description gives its links collision shapes (the Nao's: the official URDF's
-primitives) is loaded with self-collision on and the URDF's inertias (not ones PyBullet would
-make up from the shapes). Two links joined through links without shapes of their own (the
-upper arm and the forearm, through the elbow's yaw link; the hand and the pen's tip, through
-the barrel) are adjacent and never collide. Every other contact of the robot's links with the
-board or with each other is physics (it pushes back) and is recorded at every step
-(`collision_trace`): an arm that would reach through its board is stopped by it, and says so.
+the world with position control, its limits and a joint speed limit. The simulation is the
+experiment (DESIGN.md §15): gravity, effort-limited motors, a spring-loaded pen, contact with
+the board and self-collision, as `World`'s docstring says.
 """
 
 from __future__ import annotations
@@ -141,7 +126,25 @@ def projection_matrix(hfov_deg: float, vfov_deg: float, width_px: int, height_px
 
 
 class World:
-    """The PyBullet scene. Use as a context manager, or call `close()`."""
+    """The PyBullet scene. Use as a context manager, or call `close()`.
+
+    The simulation is the experiment (DESIGN.md §15): gravity is on; every motor is position
+    controlled with its joint's effort limit (the robot description's, from the official URDF for
+    the Nao), and holds the joints it is not told to move; the robot stands with a fixed base. A
+    robot with a pen in its description carries it: the tip slides in the barrel on a prismatic
+    joint, pushed out by a spring applied at every physics step (preload + rate x compression,
+    damped), so pressing on a board gives a bounded force; the tip is the pen's only collision
+    shape. With a board in the world, every physics step records the tip's contact with it (force,
+    point, penetration): the pen trace the drawing is read from.
+
+    A robot whose description gives its links collision shapes (the Nao's: the official URDF's
+    primitives) is loaded with self-collision on and the URDF's inertias (not ones PyBullet would
+    make up from the shapes). Two links joined through links without shapes of their own (the upper
+    arm and the forearm, through the elbow's yaw link; the hand and the pen's tip, through the
+    barrel) are adjacent and never collide. Every other contact of the robot's links with the board
+    or with each other is physics (it pushes back) and is recorded at every step
+    (`collision_trace`): an arm that would reach through its board is stopped by it, and says so.
+    """
 
     def __init__(self, scene: Scene | None, with_demonstrator: bool = True) -> None:
         """Build `scene` (the default scene of DESIGN.md §5); ``scene=None`` gives an empty
@@ -219,7 +222,7 @@ class World:
             self._exclude_adjacent(body, parent)
             self.contacts[key] = []
         for name in effort:  # every motor holds its joint where it is
-            self._hold(body, name, 0.0)
+            self.hold_joint(body, name, 0.0)
         pen = robot.description.pen
         if pen is not None and PEN_TIP_JOINT in joint_index:
             j = joint_index[PEN_TIP_JOINT]
@@ -282,7 +285,7 @@ class World:
             for (link, other), (force, _, point) in pairs.items():
                 rows.append((self.steps, self.time_s, link, other, force, *point))
 
-    def _hold(self, body: Body, joint: str, position_rad: float,
+    def hold_joint(self, body: Body, joint: str, position_rad: float,
               max_velocity_rad_s: float | None = None) -> None:
         """Position control of one joint, within its effort limit."""
         kwargs = {} if max_velocity_rad_s is None else {"maxVelocity": max_velocity_rad_s}
@@ -351,7 +354,7 @@ class World:
         for name, value in q.items():
             self.client.resetJointState(body.uid, body.joint_index[name], float(value))
             if name in body.effort:
-                self._hold(body, name, float(value))
+                self.hold_joint(body, name, float(value))
 
     def joint_positions(self, key: str, names: tuple[str, ...]) -> NDArray[np.float64]:
         body = self.bodies[key]
@@ -522,7 +525,7 @@ class PyBulletBackend(RobotBackend):
 
     def _set_targets(self, targets: NDArray[np.float64]) -> None:
         for name, q, v in zip(self.joint_names, targets, self.max_speed_rad_s, strict=True):
-            self.world._hold(self._body, name, float(q), float(v))
+            self.world.hold_joint(self._body, name, float(q), float(v))
 
     def _reset(self, q: NDArray[np.float64]) -> None:
         self.world.set_joints(self.key, dict(zip(self.joint_names, q, strict=True)))
