@@ -19,11 +19,13 @@ from robotlib.backends.world import (
     open_world,
 )
 from robotlib.common.errors import BadInput
-from robotlib.pipeline import job
 from robotlib.pipeline.board import fit_board, pen_contact_points, place_board
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.drawing import FORWARD_MODEL
 from robotlib.pipeline.execute import execute
+from robotlib.pipeline.measure import draw, measure
+from robotlib.pipeline.reproduce import reproduce
+from robotlib.pipeline.watch import Watched, watch
 from robotlib.robots import load_robot
 
 ARM = load_robot("nao").arm("right")
@@ -34,7 +36,7 @@ DRAWING_POSE = np.radians([30.0, -40.0, 90.0, 50.0])
 @pytest.fixture(scope="module")
 def hline_targets() -> np.ndarray:
     cfg = ImitationConfig(figure="hline", perception="oracle", backend="kinematic")
-    rep = job.reproduce(job.watch(cfg), cfg)
+    rep = reproduce(watch(cfg), cfg)
     return np.asarray(rep.targets.q)
 
 
@@ -112,15 +114,15 @@ def test_the_spring_bounds_the_force_when_the_board_comes_into_the_arms_path(
 
 def test_the_main_job_reads_the_drawing_from_the_ink() -> None:
     cfg = ImitationConfig(figure="vline", perception="oracle")
-    watched = job.watch(cfg)
-    rep = job.reproduce(watched, cfg)
-    d = job.draw(watched, rep, cfg)
+    watched = watch(cfg)
+    rep = reproduce(watched, cfg)
+    d = draw(watched, rep, cfg)
     assert d.source == "ink" and d.pen is not None
     assert d.robot_class == "vline" and d.shape_error is not None and d.shape_error < 0.15
     assert d.pen.inked_fraction > 0.9 and d.pen.strokes == 1
     assert PEN.rated_force_n[0] <= d.pen.mean_force_n <= PEN.rated_force_n[1]
     assert d.pen.max_penetration_mm < 2.0
-    m = job.measure(watched, rep, d, cfg).to_json()
+    m = measure(watched, rep, d, cfg).to_json()
     assert m["drawing"]["pen"]["strokes"] == 1 and m["drawing"]["source"] == "ink"
     assert m["execution"]["tracking_error_deg"]["rms"] is not None
     # the arm's links collide, but the drawing keeps them off the board and the body
@@ -131,9 +133,9 @@ def test_the_main_job_reads_the_drawing_from_the_ink() -> None:
 
 def test_the_kinematic_robot_cannot_draw_and_says_so() -> None:
     cfg = ImitationConfig(figure="vline", perception="oracle", backend="kinematic")
-    watched = job.watch(cfg)
-    rep = job.reproduce(watched, cfg)
-    d = job.draw(watched, rep, cfg)
+    watched = watch(cfg)
+    rep = reproduce(watched, cfg)
+    d = draw(watched, rep, cfg)
     assert rep.execution.pen is None and d.pen is None
     assert d.source == FORWARD_MODEL and d.inked_fraction is None
     assert d.no_drawing_reason is None
@@ -171,9 +173,9 @@ def test_a_board_out_of_reach_is_no_drawing_and_says_so(hline_targets, tmp_path,
         assert (out / name).stat().st_size > 1000
 
 
-def _hline_run() -> tuple[job.Watched, ImitationConfig]:
+def _hline_run() -> tuple[Watched, ImitationConfig]:
     cfg = ImitationConfig(figure="hline", perception="oracle")
-    return job.watch(cfg), cfg
+    return watch(cfg), cfg
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "far"])
@@ -194,8 +196,8 @@ def test_a_board_in_the_arm_path_is_a_collision_the_metrics_name() -> None:
     (the arm's links collide), and metrics.json counts it and names the link."""
     watched, cfg = _hline_run()
     cfg = replace(cfg, board_offset_m=-0.04)
-    rep = job.reproduce(watched, cfg)
-    hits = job.measure(watched, rep, job.draw(watched, rep, cfg), cfg).to_json()[
+    rep = reproduce(watched, cfg)
+    hits = measure(watched, rep, draw(watched, rep, cfg), cfg).to_json()[
         "execution"]["collisions"]
     assert hits["count"] > 0 and hits["first_time_s"] is not None
     assert hits["max_force_n"] > 0.1

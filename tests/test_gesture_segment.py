@@ -28,7 +28,7 @@ BOUNDARY_FRAMES = 3  # the drawing part's ends within this many frames of the tr
 
 def _demo(kind, **kw):
     m = make_figure(FigureSpec(kind, from_rest=True, **kw))
-    return m, hand_path(m, 0.30, 0.27)
+    return m, hand_path(m.upper, m.lower, (0.30, 0.27))
 
 
 FAST_KINDS = ("vline", "line-up", "circle-cw", "triangle", "square", "cross", "wave")
@@ -53,14 +53,14 @@ def test_a_fast_figure_at_the_cameras_rate_and_twice_it():
     for fps in (15.0, 30.0):
         m = make_figure(FigureSpec("triangle", from_rest=True, speed_m_s=0.3), fps)
         first, last = figure_frames(m)
-        part = find_drawing(hand_path(m, 0.30, 0.27))
+        part = find_drawing(hand_path(m.upper, m.lower, (0.30, 0.27)))
         assert abs(part.first - first) <= BOUNDARY_FRAMES and abs(part.last - last) <= 3
         assert part.kind == "triangle" and len(part.strokes) == 3
 
 
 def test_a_figure_without_rest_is_the_whole_path():
     m = make_figure(FigureSpec("circle-cw"))
-    part = find_drawing(hand_path(m, 0.30, 0.27))
+    part = find_drawing(hand_path(m.upper, m.lower, (0.30, 0.27)))
     assert (part.first, part.last) == (0, m.n_frames - 1) and part.kind == "circle"
 
 
@@ -72,7 +72,7 @@ def test_scripted_figures_without_rest_are_read_whole(kind):
     first and last sides were its approach and retreat (read as its base, a line right) and a
     cross's strokes were (read as its pen-up move, a line up)."""
     m = make_figure(FigureSpec(kind))
-    r = read_gesture(hand_path(m, 0.30, 0.27))
+    r = read_gesture(hand_path(m.upper, m.lower, (0.30, 0.27)))
     assert (r.figure.kind, r.figure.direction, r.figure.corners) == figure_truth(FigureSpec(kind))
     assert r.part.first <= BOUNDARY_FRAMES and r.part.last >= m.n_frames - 1 - BOUNDARY_FRAMES
     assert r.part.approach_m < 0.01 and r.part.retreat_m < 0.01
@@ -85,7 +85,7 @@ def test_the_turn_from_the_registration_pose_is_an_approach(kind):
     path still ends in the drawing, with no retreat."""
     m = with_registration(make_figure(FigureSpec(kind)))
     first, last = figure_frames(m)
-    path = hand_path(m, 0.30, 0.27)
+    path = hand_path(m.upper, m.lower, (0.30, 0.27))
     path[:m.registration_frames] = np.nan  # the registration itself is not read
     r = read_gesture(path)
     assert (r.figure.kind, r.figure.direction, r.figure.corners) == figure_truth(FigureSpec(kind))
@@ -126,7 +126,7 @@ CLIPS = [("a1_s2_t1", "line", "left"), ("a2_s2_t2", "line", "right"), ("a3_s2_t1
 @pytest.mark.parametrize("clip, kind, direction", CLIPS)
 def test_real_demonstrations(clip, kind, direction):
     m = load_motion(UTD / f"{clip}.trc", fps=15.0)
-    r = read_gesture(hand_path(m, 0.30, 0.27))
+    r = read_gesture(hand_path(m.upper, m.lower, (0.30, 0.27)))
     assert r.figure.kind == kind
     if direction is not None:
         assert r.figure.direction == direction
@@ -212,7 +212,8 @@ def test_a_circles_span_moves_little_with_the_noise():
 def test_a_closed_figure_is_drawn_from_its_spans_start_to_its_end(clip):
     """The span may start before the cheapest split does (on a9_s1_t4 it did, and the
     stroke began after the span): the pen-down stroke runs over the whole drawing part."""
-    r = read_gesture(hand_path(load_motion(UTD / f"{clip}.trc", fps=15.0), 0.30, 0.27))
+    m = load_motion(UTD / f"{clip}.trc", fps=15.0)
+    r = read_gesture(hand_path(m.upper, m.lower, (0.30, 0.27)))
     assert r.part.span is not None
     assert r.part.strokes[0][0] == r.part.first and r.part.strokes[-1][1] == r.part.last
     assert sum(len(s) for s in pen_down_strokes(r)) == len(r.path_uv_m)
@@ -263,7 +264,7 @@ def test_a_swipe_s_ends_that_swing_back_stay_in_the_cross():
     # a8_s1_t1 in the world frame: the second stroke swings back at its ends; judged flat,
     # they went to the retreat and the X was read as `other`
     motion = load_motion(UTD / "a8_s1_t1.trc", fps=15.0, frame="world", segments_m=(0.30, 0.27))
-    path = hand_path(motion, 0.30, 0.27)
+    path = hand_path(motion.upper, motion.lower, (0.30, 0.27))
     assert read_gesture(path, in_air=True).figure.kind == "cross"
     assert read_gesture(path).figure.kind == "other"  # as if drawn flat on a board
 
@@ -275,7 +276,7 @@ def test_a_swipe_starts_and_ends_where_its_near_splits_put_it():
     # a perceived one 1-2 cm off; its ends are now the weighted mean of the splits near it
     motion = load_motion(UTD / "a1_s1_t3.trc", fps=15.0, phase_s=0.5 / 15.0, frame="world",
                          segments_m=(0.30, 0.27))
-    path = hand_path(motion, 0.30, 0.27)
+    path = hand_path(motion.upper, motion.lower, (0.30, 0.27))
     r = read_gesture(path, in_air=True)
     assert (r.figure.kind, r.figure.direction) == ("line", "left")
     first, last = r.part.span

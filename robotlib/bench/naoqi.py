@@ -27,7 +27,6 @@ from robotlib.backends import naoqi_api as api
 from robotlib.backends.naoqi_client import NaoqiCamera, NaoqiRobot
 from robotlib.common.errors import RuntimeFailure
 from robotlib.pipeline.config import ImitationConfig
-from robotlib.pipeline.job import perceive
 from robotlib.pipeline.live import (
     REGISTRATION_FRAMES,
     EndFinder,
@@ -35,6 +34,7 @@ from robotlib.pipeline.live import (
     live_observations,
     warm_up,
 )
+from robotlib.pipeline.watch import perceive
 from robotlib.robots import load_robot
 from vision.colour_table import ColourTable
 

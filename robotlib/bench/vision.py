@@ -37,7 +37,7 @@ the first frame after each figure's registration. ``in_loop`` is
 mean over all its frames, registration included), beside ``job_mean``, the same mean over the
 benchmark's circle frames; ``in_loop_median`` is the job's median after registration, beside
 ``job_median``, the benchmark's over the same frames. The job renders the camera's frames
-first and perceives them back to back, as from a camera's buffer (`robotlib.pipeline.job.watch`):
+first and perceives them back to back, as from a camera's buffer (`robotlib.pipeline.watch.watch`):
 rendered between two frames, the renderer evicts the caches of the core that perceives, and
 waiting idle for a frame leaves it as cold. ``flushed`` repeats the passes with a buffer larger
 than the caches written between frames, which is what a renderer on the perceiving core costs
@@ -621,7 +621,8 @@ def run_log_bench(table: ColourTable, seed: int = 0) -> dict:
 
     read_fps = read_speed(n_frames=300, seed=seed)
     with tempfile.TemporaryDirectory(prefix="bench-") as tmp:
-        from robotlib.pipeline.job import open_log, watch
+        from robotlib.pipeline.messages import open_log
+        from robotlib.pipeline.watch import watch
 
         config = ImitationConfig(figure="circle", seed=seed)
         log = Path(tmp) / "circle.mcap"

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from robotlib.commands.imitate import seed
+from robotlib.commands.shared.options import seed
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

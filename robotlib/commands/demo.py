@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robotlib.commands.imitate import add_force
+from robotlib.commands.shared.options import add_force
 
 #: The file demo writes beside imitate's.
 CAMERA_VIEW = "camera_view.png"

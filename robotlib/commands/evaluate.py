@@ -13,6 +13,7 @@ import argparse
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.commands.shared.options import count, seconds
 from robotlib.evaluate.grid import DEFAULTS, robots
 from robotlib.evaluate.progress import duration
 from robotlib.motion import FRAMES as MOTION_FRAMES
@@ -20,26 +21,6 @@ from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import LEVELS
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure import SOURCES
-
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"at least 1, got {value}")
-    return value
-
-
-def positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a number, got {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"more than 0, got {value}")
-    return value
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -63,7 +44,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--fps", metavar="RATE,...",
                    help="the robot's camera rates, frames per second, each finite and > 0 (the "
                         "Nao's runs at 15 or 30; default: the scene's, as robotlib imitate)")
-    p.add_argument("--phases", type=positive_int, metavar="N",
+    p.add_argument("--phases", type=count, metavar="N",
                    help="read each recording at N sampling phases of a frame (0, 1/N, ...): "
                         "where a camera's frames fall is chance (default: phase 0 only)")
     p.add_argument("--seeds", metavar="N,...",
@@ -83,11 +64,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--logs", action="store_true", help="keep each cell's perception log")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=positive_int, metavar="N",
+    where.add_argument("--workers", type=count, metavar="N",
                        help="worker processes of the local Dask cluster (default: the cores)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="submit to an existing Dask cluster (tcp://HOST:PORT) instead")
-    p.add_argument("--connect-timeout", type=positive_float, default=10.0, metavar="SECONDS",
+    p.add_argument("--connect-timeout", type=seconds, default=10.0, metavar="SECONDS",
                    help="how long to try to reach --scheduler (default 10)")
     p.add_argument("--resume", action="store_true",
                    help="continue an evaluation in --out: skip the cells it finished")

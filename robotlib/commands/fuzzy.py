@@ -14,18 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-from robotlib.commands.imitate import add_force, seed
+from robotlib.commands.shared.options import add_force, count, seed
 from robotlib.common.errors import BadInput
-
-
-def _positive(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return v
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -43,10 +33,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                         "segmentation labels")
     p.add_argument("--inputs", choices=("centre-area", "centre-area-orientation"),
                    default="centre-area", help="blob properties the networks see")
-    p.add_argument("--smooth", type=_positive, default=1, metavar="FRAMES",
+    p.add_argument("--smooth", type=count, default=1, metavar="FRAMES",
                    help="centred moving average of the imitator's targets (1: none)")
-    p.add_argument("--train-steps", type=_positive, default=400)
-    p.add_argument("--test-steps", type=_positive, default=400)
+    p.add_argument("--train-steps", type=count, default=400)
+    p.add_argument("--test-steps", type=count, default=400)
     add_force(p)
     p.set_defaults(func=run)
 

@@ -8,36 +8,14 @@ import math
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.commands.shared.console import Bar, Publisher, report
+from robotlib.commands.shared.options import add_force, add_live, frame_rate, seed
 from robotlib.common.errors import BadInput
 from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion.figures import FIGURES
-from robotlib.pipeline.config import LEVELS, MAX_FPS, MIN_FPS, ImitationConfig
+from robotlib.pipeline.config import LEVELS, ImitationConfig
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure import SOURCES
-
-
-def seed(text: str) -> int:
-    """A seed: a whole number >= 0 (what numpy's generators take)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a seed is a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"a seed is >= 0, got {value}")
-    return value
-
-
-def frame_rate(text: str) -> float:
-    """A camera rate: frames per second in MIN_FPS..MAX_FPS (robotlib.pipeline.config says
-    why)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a frame rate is a number, got {text!r}") from None
-    if not (math.isfinite(value) and MIN_FPS <= value <= MAX_FPS):
-        raise argparse.ArgumentTypeError(f"a frame rate is {MIN_FPS:g}..{MAX_FPS:g} frames per "
-                                         f"second, got {text!r}")
-    return value
 
 
 def add_common(p: argparse.ArgumentParser) -> None:
@@ -54,12 +32,6 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--out", type=Path, required=True, help="output folder")
     add_force(p)
-
-
-def add_force(p: argparse.ArgumentParser) -> None:
-    """``--force``: the same words for every command that writes a folder."""
-    p.add_argument("--force", action="store_true",
-                   help="replace a previous run's files in --out (its other files are kept)")
 
 
 def add_demonstration(p: argparse.ArgumentParser) -> None:
@@ -132,28 +104,15 @@ def speed_fraction(text: str) -> float:
     return value
 
 
-def duration(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a duration is a number, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"a duration is a number of seconds > 0, got {text!r}")
-    return value
-
-
 def add_robot(p: argparse.ArgumentParser) -> None:
     """The options of a live run on a robot through NAOqi (robotlib.pipeline.live)."""
     g = p.add_argument_group("a robot through NAOqi")
-    g.add_argument("--robot-url", metavar="tcp://HOST:9559",
-                   help="watch and draw on this robot (a Nao, or robotlib naoqi-sim) instead of "
-                        "the in-process world; --fps is then 15 or 30")
+    add_live(g, "watch and draw on this robot (a Nao, or robotlib naoqi-sim) instead of the "
+             "in-process world; --fps is then 15 or 30", "the demonstration lasts this long "
+             "(default: found online, the arm back at rest for 1 s)")
     g.add_argument("--speed-fraction", type=speed_fraction, default=None,
                    help="the arm's speed, a fraction of its joints' maximum (default and "
                         "highest: 0.2)")
-    g.add_argument("--duration", type=duration, metavar="SECONDS",
-                   help="the demonstration lasts this long (default: found online, the arm "
-                        "back at rest for 1 s)")
     g.add_argument("--start-posture", metavar="NAME",
                    help="ALRobotPosture's posture to take first (e.g. StandInit; moves the "
                         "whole robot: default none)")
@@ -201,14 +160,20 @@ def run(args: argparse.Namespace) -> int:
 
     options = live_options(args)
     config = config_from_args(args)
+    watching, executing = Bar("watching"), Bar("executing")
     if options is not None:
         from robotlib.pipeline.live import LiveOptions, imitate_live
 
         assert isinstance(options, LiveOptions)
         if args.publish is not None:
             raise BadInput("--publish is for the in-process run")
-        imitate_live(config, args.out, options, write_log=not args.no_log, force=args.force)
+        imitate_live(config, args.out, options, write_log=not args.no_log, force=args.force,
+                     executing=executing.step, report=report(executing))
         return 0
-    imitate(config, args.out, write_log=not args.no_log, publish_port=args.publish,
-            force=args.force)
+    port = args.publish
+    if port is not None and not 0 < port < 65536:
+        raise BadInput(f"--publish needs a port in 1..65535, got {port}")
+    imitate(config, args.out, write_log=not args.no_log, force=args.force,
+            stream=None if port is None else lambda: Publisher(port),
+            watching=watching, executing=executing.step, report=report(watching, executing))
     return 0

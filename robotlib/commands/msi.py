@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from robotlib.commands.imitate import add_force
+from robotlib.commands.shared.options import add_force
 from robotlib.common.errors import BadInput
 
 HELP = """\

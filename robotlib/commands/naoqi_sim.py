@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 from types import FrameType
 
-from robotlib.commands.imitate import frame_rate, seed
+from robotlib.commands.shared.options import frame_rate, seed
 from robotlib.common.errors import BadInput
 from robotlib.motion.figures import FIGURES
 

@@ -7,7 +7,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robotlib.commands.imitate import add_demonstration, duration, seed
+from robotlib.commands.imitate import add_demonstration
+from robotlib.commands.shared.console import Bar
+from robotlib.commands.shared.options import add_force, add_live, seed
 from robotlib.common.errors import BadInput
 
 
@@ -20,13 +22,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--colour-table", type=Path)
     p.add_argument("--seed", type=seed, default=0)
     p.add_argument("--out", type=Path, required=True, help="the log file to write (.mcap)")
-    p.add_argument("--force", action="store_true", help="replace an existing log")
-    p.add_argument("--robot-url", metavar="tcp://HOST:9559",
-                   help="record what this robot's camera sees (a Nao, or robotlib naoqi-sim); "
-                        "--fps is then 15 or 30")
-    p.add_argument("--duration", type=duration, metavar="SECONDS",
-                   help="with --robot-url: the demonstration lasts this long (default: found "
-                        "online, the arm back at rest for 1 s)")
+    add_force(p, "an existing log")
+    add_live(p, "record what this robot's camera sees (a Nao, or robotlib naoqi-sim); --fps "
+             "is then 15 or 30", "with --robot-url: the demonstration lasts this long "
+             "(default: found online, the arm back at rest for 1 s)")
     p.set_defaults(func=run)
 
 
@@ -53,5 +52,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if args.duration is not None:
         raise BadInput("--duration needs --robot-url")
-    record(config, args.out, force=args.force)
+    watching = Bar("watching")
+    record(config, args.out, force=args.force, watching=watching)
+    watching.close()
     return 0

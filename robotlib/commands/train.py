@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robotlib.commands.imitate import seed
+from robotlib.commands.shared.options import seed
 from robotlib.inverse.workspace import WORKSPACES
 
 

@@ -153,7 +153,7 @@ def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg:
         if noise_deg > 0:
             upper = perturb_directions(upper, noise_deg, rng)
             lower = perturb_directions(lower, noise_deg, rng)
-        path = UPPER_ARM_M * upper + FOREARM_M * lower
+        path = hand_path(upper, lower, (UPPER_ARM_M, FOREARM_M))
         reading = read_gesture(path, in_air=True)
         f = reading.figure
         out.append(ClipResult(Path(p).stem, action, kind, direction, f.kind, f.direction,
@@ -195,7 +195,7 @@ def evaluate_scripted(kinds: Sequence[str] = FIGURES, *, fps: float = 15.0,
         spec = FigureSpec(k, from_rest=True, speed_m_s=speed_m_s)
         motion = make_figure(spec, fps)
         first, last = figure_frames(motion)
-        path = hand_path(motion, UPPER_ARM_M, FOREARM_M)
+        path = hand_path(motion.upper, motion.lower, (UPPER_ARM_M, FOREARM_M))
         reading = read_gesture(path)
         f = reading.figure
         truth = figure_truth(spec)

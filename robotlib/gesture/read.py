@@ -22,16 +22,24 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotlib.common.errors import BadInput
 from robotlib.gesture.plane import fit_plane
 from robotlib.gesture.recognise import figure_of, recognise_path
 from robotlib.gesture.records import GestureReading
 from robotlib.gesture.segment import prepare_path, search_drawing
-from robotlib.motion.records import ArmMotion
 
 
-def hand_path(motion: ArmMotion, upper_arm_m: float, forearm_m: float) -> NDArray[np.float64]:
-    """The wrist relative to the shoulder (N, 3), body frame, metres: L1 upper + L2 lower."""
-    return motion.joint_points(upper_arm_m, forearm_m)[1]
+def hand_path(upper: ArrayLike, lower: ArrayLike, lengths_m: tuple[float, float],
+              arm_length_m: float | None = None) -> NDArray[np.float64]:
+    """The wrist relative to the shoulder (N, 3), body frame: l1 upper + l2 lower, from the
+    segments' unit directions (each (N, 3); NaN rows stay NaN) and lengths. With
+    ``arm_length_m`` the lengths are a ratio only (a camera measures them in its own units):
+    the path is scaled so that l1 + l2 is that long."""
+    l1, l2 = lengths_m
+    if not (np.isfinite(l1) and np.isfinite(l2) and l1 > 0 and l2 > 0):
+        raise BadInput(f"the arm's segment lengths must be positive, got {lengths_m}")
+    path = l1 * np.asarray(upper, dtype=float) + l2 * np.asarray(lower, dtype=float)
+    return path if arm_length_m is None else np.asarray(arm_length_m / (l1 + l2) * path)
 
 
 def read_gesture(path_m: ArrayLike, in_air: bool = False) -> GestureReading:

@@ -35,6 +35,7 @@ from robotlib.gesture import (
     GestureReading,
     Placement,
     Region,
+    hand_path,
     pen_down_strokes,
     place_in_region,
     read_gesture,
@@ -56,19 +57,56 @@ def arm_length_m() -> tuple[float, float]:
 ARM_LENGTH_M = float(sum(arm_length_m()))
 
 
-def hand_path(sticks: NDArray[np.float64], lengths: tuple[float, float] | None
-              ) -> NDArray[np.float64]:
-    """The wrist relative to the shoulder (N, 3), metres, NaN where there is no figure (see
-    the module doc); ``lengths`` None: the demonstrator model's own proportions."""
+def perceived_hand_path(sticks: NDArray[np.float64], performed: NDArray[np.bool_],
+                        lengths: tuple[float, float] | None) -> NDArray[np.float64]:
+    """The hand path of the performed frames' perceived figures (N, 3), metres, NaN elsewhere
+    (see the module doc); ``lengths`` None: the demonstrator model's own proportions."""
     s = np.asarray(sticks, dtype=float)
     if s.ndim != 2 or s.shape[1] != 4:
         raise BadInput(f"stick figures are (N, 4), got {s.shape}")
-    l1, l2 = arm_length_m() if lengths is None else lengths
-    if not (np.isfinite(l1) and np.isfinite(l2) and l1 > 0 and l2 > 0):
-        raise BadInput(f"the registered segment lengths must be positive, got {lengths}")
-    scale = ARM_LENGTH_M / (l1 + l2)
     d = stick_directions(s)
-    return np.asarray(scale * (l1 * d[:, 0] + l2 * d[:, 1]))
+    try:
+        path = hand_path(d[:, 0], d[:, 1], arm_length_m() if lengths is None else lengths,
+                         ARM_LENGTH_M)
+    except BadInput:
+        raise BadInput(f"the registered segment lengths must be positive, got {lengths}"
+                       ) from None
+    path[~np.asarray(performed, dtype=bool)] = np.nan
+    return path
+
+
+def read_hand_path(path_m: NDArray[np.float64], in_air: bool = False) -> GestureReading:
+    """The hand path's reading (the drawing part, its plane and its figure; ``in_air`` for a
+    recording, `robotlib.gesture.read_gesture`); BadInput when no drawing can be read."""
+    try:
+        return read_gesture(path_m, in_air)
+    except BadInput as exc:
+        raise BadInput(f"no drawing could be read from the perceived hand path: {exc}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class BoardStrokes:
+    """The strokes to draw (as read: ``drawn_from`` "path" or "figure"), on the demonstrator's
+    drawing plane and placed in the comfortable region of the robot's board."""
+
+    drawn_from: str  # PATH or FIGURE (the figure level falls back to the path for `other`)
+    strokes_uv_m: tuple[NDArray[np.float64], ...]  # on the demonstrator's drawing plane
+    region: Region
+    placement: Placement  # the strokes on the robot's board
+    board: BoardPose
+
+
+def board_strokes(arm: Arm, reading: GestureReading, board: BoardPose, figure: bool
+                  ) -> BoardStrokes:
+    """The reading's strokes on the board: the clean figure's (``figure``; the path's for a
+    drawing read as ``other``) or the path's pen-down strokes (see the module doc)."""
+    if figure and reading.figure.kind != "other":
+        strokes, drawn_from = tuple(reading.figure.strokes), FIGURE
+    else:
+        strokes, drawn_from = pen_down_strokes(reading), PATH
+    region = comfortable_region(arm.robot.name, board, lift_height(arm))
+    return BoardStrokes(drawn_from, strokes, region,
+                        place_in_region(strokes, region, REGION_MARGIN_M), board)
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,35 +125,13 @@ class GoalPlan:
     pen: PenPlan
 
 
-def read_demonstration(sticks: NDArray[np.float64], performed: NDArray[np.bool_],
-                       lengths: tuple[float, float] | None, in_air: bool = False
-                       ) -> tuple[NDArray[np.float64], GestureReading]:
-    """The performed frames' hand path and its reading (the drawing part, its plane and its
-    figure; ``in_air`` for a recording, `robotlib.gesture.read_gesture`); BadInput when no
-    drawing can be read from it."""
-    path = hand_path(sticks, lengths)
-    path[~np.asarray(performed, dtype=bool)] = np.nan
-    try:
-        return path, read_gesture(path, in_air)
-    except BadInput as exc:
-        raise BadInput(f"no drawing could be read from the perceived hand path: {exc}") from None
-
-
-def plan_goal(arm: Arm, level: str, sticks: NDArray[np.float64],
-              performed: NDArray[np.bool_], lengths: tuple[float, float] | None,
-              board: BoardPose, in_air: bool = False) -> GoalPlan:
-    """Steps 6-8 of the path or figure level (see the module doc)."""
-    if level not in (PATH, FIGURE):
-        raise BadInput(f"plan_goal draws at the path or figure level, not {level!r}")
-    path, reading = read_demonstration(sticks, performed, lengths, in_air)
-    if level == FIGURE and reading.figure.kind != "other":
-        strokes, drawn_from = tuple(reading.figure.strokes), FIGURE
-    else:
-        strokes, drawn_from = pen_down_strokes(reading), PATH
-    region = comfortable_region(arm.robot.name, board, lift_height(arm))
-    placement = place_in_region(strokes, region, REGION_MARGIN_M)
-    pen = plan_pen(arm, board, placement.strokes)
-    return GoalPlan(path, reading, drawn_from, strokes, region, placement, board, pen)
+def plan_pen_of(arm: Arm, path_m: NDArray[np.float64], reading: GestureReading,
+                placed: BoardStrokes) -> GoalPlan:
+    """The pen's plan for the placed strokes (`robotlib.pipeline.pen_plan`), with all that
+    led to it."""
+    pen = plan_pen(arm, placed.board, placed.placement.strokes)
+    return GoalPlan(path_m, reading, placed.drawn_from, placed.strokes_uv_m, placed.region,
+                    placed.placement, placed.board, pen)
 
 
 def target_demo_frames(plan: GoalPlan) -> NDArray[np.int64]:

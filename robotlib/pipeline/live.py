@@ -3,7 +3,7 @@
 
     connect (a URL that does not answer: BadInput within 5 s) -> the arm's limits
     -> watch: the top camera subscribed; each frame perceived as it arrives (steps 2-5 of
-       `robotlib.pipeline.job.perceive`), logged with the robot's timestamps; the registration
+       `robotlib.pipeline.watch.perceive`), logged with the robot's timestamps; the registration
        first (the first `REGISTRATION_FRAMES`, the arm stretched out, as in the offline job);
        the end found online: the arm back at rest for `REST_HOLD_S` after it moved (or
        ``--duration``); unsubscribed
@@ -60,15 +60,16 @@ from robotlib.pipeline.demonstration import DEMONSTRATION, REGISTRATION
 from robotlib.pipeline.frame import CAMERA, rebuilt_demonstration
 from robotlib.pipeline.job import (
     IMITATE_OUTPUTS,
-    Watched,
+    Report,
+    Step,
     check_record_destination,
     finish,
     load_inputs,
-    open_log,
-    perceive,
 )
+from robotlib.pipeline.messages import open_log
 from robotlib.pipeline.records import Observation, PerceivedFrame, Perception
 from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.watch import Watched, perceive
 from robotlib.robots import Arm, load_robot
 from vision.frame import YUV422Frame
 from vision.stick_figure import stick_directions
@@ -298,7 +299,8 @@ def dry_run(robot: NaoqiRobot, arm: Arm, options: LiveOptions) -> dict[str, Any]
 
 
 def imitate_live(config: ImitationConfig, out: Path, options: LiveOptions,
-                 write_log: bool = True, quiet: bool = False, force: bool = False
+                 write_log: bool = True, quiet: bool = False, force: bool = False,
+                 executing: Step | None = None, report: Report | None = None
                  ) -> dict[str, Any]:
     """`robotlib imitate --robot-url`: watch live, imitate on the robot, write the results to
     ``out`` as the offline job does (see the module doc): a folder holding a previous run's
@@ -315,14 +317,15 @@ def imitate_live(config: ImitationConfig, out: Path, options: LiveOptions,
             if options.dry_run:
                 return dry_run(robot, arm, options)
             return _imitate(robot, arm, config, out, options, inputs, t_start, write_log,
-                            quiet, force)
+                            quiet, force, executing, report)
     finally:
         robot.close()
 
 
 def _imitate(robot: NaoqiRobot, arm: Arm, config: ImitationConfig, out: Path,
              options: LiveOptions, inputs: Any, t_start: float, write_log: bool,
-             quiet: bool, force: bool) -> dict[str, Any]:
+             quiet: bool, force: bool, executing: Step | None, report: Report | None
+             ) -> dict[str, Any]:
     backend = NaoqiBackend(robot, arm, options.speed_fraction)
     spec = load_robot(config.robot).description.cameras["top"]
     counts = LiveCamera(options.fps)
@@ -362,7 +365,8 @@ def _imitate(robot: NaoqiRobot, arm: Arm, config: ImitationConfig, out: Path,
                     "camera": {**camera_record(counts, n), "polls": camera.polls}}
                 try:
                     m = finish(watched, config, stage, sink, t_start=t_start,
-                               model=inputs.model, quiet=quiet, open_backend=on_robot,
+                               model=inputs.model, open_backend=on_robot,
+                               executing=executing, report=report,
                                extra={"robot": robot_section},
                                config_extra={"backend": "naoqi", "robot_url": robot.url})
                 except RobotLost:

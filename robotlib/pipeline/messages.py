@@ -10,19 +10,27 @@ joint states follow after the last frame.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
 from robotlib.backends.world import PenTrace
-from robotlib.log import topics
+from robotlib.log import LogWriter, topics
 from robotlib.log.schema import CameraFrame
+from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.execute import Execution
 from robotlib.pipeline.records import Observation, PerceivedFrame, Targets
 from vision.blobs import Blob
 from vision.markers import JOINTS
 
 CONFIG_KEY = "imitation_config"  # the log metadata field that records the run's configuration
+
+
+def open_log(path: Path, config: ImitationConfig, overwrite: bool = True) -> LogWriter:
+    """A new perception log for this run, its configuration in the metadata (visibly partial
+    until it is closed complete: `LogWriter`)."""
+    return LogWriter(path, metadata={CONFIG_KEY: config.to_json()}, overwrite=overwrite)
 
 
 class Sink(Protocol):

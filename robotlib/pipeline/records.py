@@ -12,7 +12,7 @@ Arrays are radians and metres; a frame without a figure is a row of NaN.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,6 +58,18 @@ class Observation:
     camera_record: CameraModel | None = None  # the camera as the log records it
     lost: bool = False  # a frame a damaged log lost (no frame, no truth): see `LOST`
     time_s: float | None = None  # a live camera's: the robot's timestamp, from its first frame
+
+
+@dataclass(frozen=True, eq=False)
+class Observations:
+    """Step 1's output for the run: its observations in frame order (rendered ahead, or as a
+    camera or a log delivers them), the first ``n_register`` of them the registration."""
+
+    frames: Iterable[Observation]
+    n_frames: int  # 0 where the end is not known (a live camera)
+    n_register: int
+    rendered_s: Callable[[], float] = lambda: 0.0  # the rendering's cost so far
+    progress_told: bool = False  # the frames were counted to the progress as they came
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,3 +156,27 @@ class Targets:
         f = np.array(self.frames, dtype=np.int64)
         f.setflags(write=False)
         object.__setattr__(self, "frames", f)
+
+
+@dataclass(frozen=True, eq=False)
+class SmoothedJoints(JointTrajectory):
+    """Step 7's output: the moving average of the inverse model's joints."""
+
+
+@dataclass(frozen=True, eq=False)
+class InverseJoints:
+    """Step 6's output: the inverse model's joints of the frames imitated, the closed form's
+    on the same figures (the limit the model is measured against), and those figures."""
+
+    joints: JointTrajectory
+    closed_form: JointTrajectory
+    sticks: NDArray[np.float64]  # (N, 4) the figures imitated, NaN rows elsewhere
+    seconds: float  # the inverse model's time (the closed form's not counted)
+
+
+@dataclass(frozen=True, eq=False)
+class HandPath:
+    """The demonstrator's wrist relative to the shoulder (N, 3), metres, body frame, NaN rows
+    outside the performed frames (`robotlib.pipeline.goal.perceived_hand_path`)."""
+
+    path_m: NDArray[np.float64]

@@ -81,9 +81,21 @@ class StickFigureSource(ABC):
             raise BadInput(f"registration needs at least one frame, got {n_register}")
         self.n_register = int(n_register)
 
+    def markers(self, observation: Observation) -> MarkerObservation | None:
+        """Steps 2-4 of the next frame: its markers (None for a source that sees none)."""
+        return None
+
     @abstractmethod
+    def figure(self, observation: Observation, seen: MarkerObservation | None,
+               seconds: float = 0.0) -> PerceivedFrame:
+        """Step 5 of the next frame, from its markers (``seconds``: what finding them
+        cost)."""
+
     def perceive(self, observation: Observation) -> PerceivedFrame:
-        """The next frame's figure."""
+        """The next frame's markers and figure."""
+        t0 = time.perf_counter()
+        seen = self.markers(observation)
+        return self.figure(observation, seen, time.perf_counter() - t0)
 
     def lost(self, observation: Observation) -> PerceivedFrame:
         """A frame the log lost: a registration frame still counts as one (without a figure),
@@ -131,23 +143,29 @@ class VisionSource(StickFigureSource):
         self._pending: list[Markers | None] = []  # None: a registration frame the log lost
         self.last: MarkerObservation | None = None  # the last frame's steps 2-4 (timed)
 
-    def perceive(self, observation: Observation) -> PerceivedFrame:
+    def markers(self, observation: Observation) -> MarkerObservation:
         if observation.frame is None:
             raise BadInput(f"frame {observation.index}: vision needs a camera frame")
-        t0 = time.perf_counter()
         # the whole frame while registering, then the tracked windows (`MarkerFinder`)
         seen = self.finder.find(observation.frame, full=self.estimator is None)
         self.last = seen
+        return seen
+
+    def figure(self, observation: Observation, seen: MarkerObservation | None,
+               seconds: float = 0.0) -> PerceivedFrame:
+        if seen is None:
+            raise BadInput(f"frame {observation.index}: vision needs the frame's markers")
+        t0 = time.perf_counter()
         m = seen.markers
         if self._camera is None:
             self._camera = observation.camera  # the registration's camera
         if self.estimator is None:
             self._register(m)
-            return PerceivedFrame(_NO_FIGURE, REGISTERING, time.perf_counter() - t0, m,
-                                  seen.blobs)
+            return PerceivedFrame(_NO_FIGURE, REGISTERING, seconds + time.perf_counter() - t0,
+                                  m, seen.blobs)
         figure, status = self.estimator.estimate(m)
         stick = _NO_FIGURE if figure is None else figure.as_array()
-        return PerceivedFrame(stick, status, time.perf_counter() - t0, m, seen.blobs)
+        return PerceivedFrame(stick, status, seconds + time.perf_counter() - t0, m, seen.blobs)
 
     def lost(self, observation: Observation) -> PerceivedFrame:
         if self.estimator is None:
@@ -186,7 +204,8 @@ class OracleSource(StickFigureSource):
 
     needs_frames = False
 
-    def perceive(self, observation: Observation) -> PerceivedFrame:
+    def figure(self, observation: Observation, seen: MarkerObservation | None = None,
+               seconds: float = 0.0) -> PerceivedFrame:
         if observation.index < self.n_register:
             return PerceivedFrame(_NO_FIGURE, REGISTERING)
         if observation.truth is None:

@@ -1,0 +1,62 @@
+"""Option types and option blocks the commands share: a number checked as argparse reads it
+(`whole_number`, `real_number`: its error is one line, exit 2), ``--force``, and the live
+robot's ``--robot-url`` and ``--duration``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+from typing import TypeVar
+
+from robotlib.pipeline.config import MAX_FPS, MIN_FPS
+
+N = TypeVar("N", int, float)
+
+
+def _checked(convert: Callable[[str], N], kind: str, what: str, rule: str,
+             ok: Callable[[N], bool]) -> Callable[[str], N]:
+    def parse(text: str) -> N:
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} is {kind}, got {text!r}") from None
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"{what} is {rule}, got {text!r}")
+        return value
+
+    parse.__name__ = what.split()[-1]
+    return parse
+
+
+def whole_number(what: str, minimum: int) -> Callable[[str], int]:
+    """An argparse type: ``what`` ("a seed") is a whole number >= ``minimum``."""
+    return _checked(int, "a whole number", what, f">= {minimum}", lambda v: v >= minimum)
+
+
+def real_number(what: str, rule: str, ok: Callable[[float], bool]) -> Callable[[str], float]:
+    """An argparse type: ``what`` is a finite number for which ``ok`` holds (``rule`` says
+    which)."""
+    return _checked(float, "a number", what, rule, lambda v: math.isfinite(v) and ok(v))
+
+
+seed = whole_number("a seed", 0)  # what numpy's generators take
+count = whole_number("a count", 1)
+frame_rate = real_number("a frame rate", f"{MIN_FPS:g}..{MAX_FPS:g} frames per second",
+                         lambda v: MIN_FPS <= v <= MAX_FPS)  # robotlib.pipeline.config: why
+duration = real_number("a duration", "a number of seconds > 0", lambda v: v > 0)
+seconds = real_number("a time", "a number of seconds > 0", lambda v: v > 0)
+
+
+def add_force(p: argparse.ArgumentParser, what: str = "a previous run's files in --out (its "
+              "other files are kept)") -> None:
+    """``--force``: the same words for every command that writes a folder."""
+    p.add_argument("--force", action="store_true", help=f"replace {what}")
+
+
+def add_live(p: argparse.ArgumentParser | argparse._ArgumentGroup, url_help: str,
+             duration_help: str) -> None:
+    """``--robot-url`` and ``--duration``: a live run on a robot through NAOqi."""
+    p.add_argument("--robot-url", metavar="tcp://HOST:9559", help=url_help)
+    p.add_argument("--duration", type=duration, metavar="SECONDS", help=duration_help)
