@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from robotlib.commands.shared.console import hooks
 from robotlib.commands.shared.options import add_force
 
 #: The file demo writes beside imitate's.
@@ -40,5 +41,5 @@ def run(args: argparse.Namespace) -> int:
                          config.robot)
 
     imitate(config, args.out, force=args.force, names=(*IMITATE_OUTPUTS, CAMERA_VIEW),
-            extra=camera)
+            extra=camera, hooks=hooks())
     return 0

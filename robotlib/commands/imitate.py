@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
-from robotlib.commands.shared.console import Bar, Publisher, report
+from robotlib.commands.shared.console import Publisher, hooks
 from robotlib.commands.shared.options import add_force, add_live, frame_rate, seed
 from robotlib.common.errors import BadInput
 from robotlib.motion import FRAMES as MOTION_FRAMES
@@ -160,7 +160,6 @@ def run(args: argparse.Namespace) -> int:
 
     options = live_options(args)
     config = config_from_args(args)
-    watching, executing = Bar("watching"), Bar("executing")
     if options is not None:
         from robotlib.pipeline.live import LiveOptions, imitate_live
 
@@ -168,12 +167,11 @@ def run(args: argparse.Namespace) -> int:
         if args.publish is not None:
             raise BadInput("--publish is for the in-process run")
         imitate_live(config, args.out, options, write_log=not args.no_log, force=args.force,
-                     executing=executing.step, report=report(executing))
+                     hooks=hooks())
         return 0
     port = args.publish
     if port is not None and not 0 < port < 65536:
         raise BadInput(f"--publish needs a port in 1..65535, got {port}")
     imitate(config, args.out, write_log=not args.no_log, force=args.force,
-            stream=None if port is None else lambda: Publisher(port),
-            watching=watching, executing=executing.step, report=report(watching, executing))
+            stream=None if port is None else lambda: Publisher(port), hooks=hooks())
     return 0

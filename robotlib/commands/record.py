@@ -31,7 +31,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from robotlib.pipeline.config import ImitationConfig
-    from robotlib.pipeline.job import record
+    from robotlib.pipeline.recorded import record
 
     if args.markers and not args.motion:
         raise BadInput("--markers names the points of a --motion recording")
@@ -53,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         raise BadInput("--duration needs --robot-url")
     watching = Bar("watching")
-    record(config, args.out, force=args.force, watching=watching)
+    watched = record(config, args.out, force=args.force, watching=watching)
     watching.close()
+    seen = sum(p.has_figure for p in watched.perception.frames)
+    print(f"wrote {args.out}: {watched.demo.n_frames} frames, {seen} with a stick figure")
     return 0

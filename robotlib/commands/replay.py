@@ -9,7 +9,7 @@ import argparse
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
-from robotlib.commands.shared.console import Bar, report
+from robotlib.commands.shared.console import hooks
 from robotlib.commands.shared.options import add_force
 from robotlib.pipeline.config import LEVELS
 from robotlib.pipeline.inverse import INVERSE_MODELS
@@ -33,13 +33,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from robotlib.pipeline.job import replay
+    from robotlib.pipeline.recorded import replay
 
-    perceiving, executing = Bar("perceiving"), Bar("executing")
     replay(args.log, args.out, {"perception": args.perception,
                                 "colour_table": args.colour_table, "inverse": args.inverse,
                                 "inverse_models": args.inverse_models,
                                 "backend": args.backend, "level": args.level},
-           force=args.force, perceiving=perceiving, executing=executing.step,
-           report=report(perceiving, executing))
+           force=args.force, hooks=hooks("perceiving"))
     return 0

@@ -75,7 +75,7 @@ def run_cell(params: dict[str, Any]) -> dict[str, Any]:
     try:
         cell = Cell.from_json(params)
         with tempfile.TemporaryDirectory(prefix="robotlib-cell-") as tmp:
-            imitate(cell.config(), Path(tmp), write_log=cell.write_log, quiet=True)
+            imitate(cell.config(), Path(tmp), write_log=cell.write_log)
             files = {p.name: p.read_bytes() for p in sorted(Path(tmp).iterdir()) if p.is_file()}
     except Exception as exc:  # noqa: BLE001 - a cell's failure is recorded, never raised
         # bad input (a permission too) as a command would exit 2 on it:

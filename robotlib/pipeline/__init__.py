@@ -1,24 +1,12 @@
-"""The main job's spine: one module per step of DESIGN.md §3, typed records between them.
+"""The main job's spine (DESIGN.md §3): one module per step, typed records between them
+(`records`), each step's requirements and provisions declared and chained in `steps` (`robotlib
+steps` lists every chain, its steps, their records and modules).
 
-| step | what | module |
-|---|---|---|
-| 1 | the robot's camera frames (or a log's) | `frame` |
-| 2 | colour table -> class image | `classify` |
-| 3 | class image -> blobs | `blobs` |
-| 4 | blobs -> markers (and `MarkerFinder`: steps 2-4 in one compiled pass) | `markers` |
-| 5 | markers -> stick figure (sources: perspective, thesis, oracle) | `stick_figure` |
-| 6 | stick figure -> joints (nets, closed form) | `inverse` |
-| 7 | moving average | `smooth` |
-| 8 | equally spaced targets | `targets` |
-| 6-8 (path, figure levels) | hand path -> drawing part -> figure -> board strokes | `goal` |
-| | where the pen reaches on the board, and the joints that put it there | `pen_reach` |
-| | strokes -> pen down, trace, up -> joint targets | `pen_plan` |
-| 9 | the controller drives a backend through them (the joints level's board: `board`) | `execute` |
-| 10 | the drawing, compared | `drawing` |
-| 11 | metrics.json | `metrics` |
-
-`job` runs them in order (`imitate`, `replay`, `record`); `records` holds the records passed
-between steps, `config` the checked configuration, `demonstration` the demonstrator's motion
-and ground truth, `messages` the log/stream messages, `plots` the pictures. Each variant is
-chosen by name from a registry (`robotlib.registry.Registry`).
+`watch` runs the perception chain (`frame`, `markers`, `stick_figure`; `classify` and `blobs`
+are steps 2 and 3 apart), `reproduce` the level's chain (`inverse`, `smooth`, `targets`; at the
+path and figure levels `goal`, `pen_reach`, `pen_plan`) and the execution (`execute`, `board`),
+`measure` the drawing and the metrics (`drawing`, `metrics`); `job` runs them (`imitate`),
+`recorded` around a log (`replay`, `record`). `config` is the checked configuration,
+`demonstration` the demonstrator's motion and ground truth, `messages` the log/stream messages,
+`plots` the pictures. Each variant is chosen by name from a registry (`robotlib.registry`).
 """

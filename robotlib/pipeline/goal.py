@@ -1,25 +1,12 @@
-"""Steps 6-8 of the path and figure levels (DESIGN.md §14): what the demonstrator drew, to be
-drawn on the robot's board.
+"""The path and figure levels' steps (DESIGN.md §14), as the ``path`` and ``figure`` chains
+run them (`robotlib.pipeline.reproduce`): `perceived_hand_path` -> `read_hand_path` ->
+`board_strokes` -> `plan_pen_of`, and `target_demo_frames` for the metrics.
 
-Requires: the perceived stick figures of the performed frames and the registered segment
-lengths (steps 1-5); the robot's board (the scene's) and its pen.
-Provides: a `GoalPlan`: the demonstrator's hand path, its reading (drawing part, drawing plane,
-figure: `robotlib.gesture`), the strokes to draw, placed in the board's comfortable region
-(`robotlib.pipeline.pen_reach`), and the pen's targets (`robotlib.pipeline.pen_plan`).
-
-**The hand path** is the wrist relative to the shoulder, l1 d1 + l2 d2, from each frame's
-perceived segment directions d1, d2 (the demonstrator's body frame) and the lengths the
-registration measured. A camera measures lengths in its own units (pixels, or registration
-units), so only their ratio is known: they are scaled to the demonstrator model's arm length
-(`ARM_LENGTH_M`), the size of an adult's arm, which the recogniser's tolerances are stated for.
-
-**The strokes**: at the path level, the drawing part's path on its fitted plane, pen down from
-its first to its last frame except across the pen-up moves that the reading found between
-strokes (a cross's transition); at the figure level, the clean figure's strokes, and for a
-drawing read as ``other`` the path level's. Either way, one uniform scale and a translation
-put them in the region (`robotlib.gesture.place_in_region`): the aspect ratio, the
-orientation and the direction of travel stay as demonstrated (board coordinates u to the
-drawer's right, v up, as the demonstrator and the robot behind them both see it).
+The perceived segment lengths are a ratio only (pixels, or registration units): the hand path
+is scaled to the demonstrator model's arm (`ARM_LENGTH_M`), the size the recogniser's
+tolerances are stated for. The strokes (the path's pen-down strokes, or the clean figure's)
+keep their aspect, orientation and direction of travel in the board's comfortable region
+(README: imitating the goal).
 """
 
 from __future__ import annotations

@@ -28,7 +28,6 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-import sys
 import time
 from collections.abc import Generator, Iterator
 from dataclasses import dataclass, field
@@ -60,13 +59,14 @@ from robotlib.pipeline.demonstration import DEMONSTRATION, REGISTRATION
 from robotlib.pipeline.frame import CAMERA, rebuilt_demonstration
 from robotlib.pipeline.job import (
     IMITATE_OUTPUTS,
-    Report,
-    Step,
-    check_record_destination,
+    NO_HOOKS,
+    Extra,
+    Hooks,
     finish,
     load_inputs,
 )
 from robotlib.pipeline.messages import open_log
+from robotlib.pipeline.recorded import check_record_destination
 from robotlib.pipeline.records import Observation, PerceivedFrame, Perception
 from robotlib.pipeline.stick_figure import SOURCES
 from robotlib.pipeline.watch import Watched, perceive
@@ -299,8 +299,7 @@ def dry_run(robot: NaoqiRobot, arm: Arm, options: LiveOptions) -> dict[str, Any]
 
 
 def imitate_live(config: ImitationConfig, out: Path, options: LiveOptions,
-                 write_log: bool = True, quiet: bool = False, force: bool = False,
-                 executing: Step | None = None, report: Report | None = None
+                 write_log: bool = True, force: bool = False, hooks: Hooks = NO_HOOKS
                  ) -> dict[str, Any]:
     """`robotlib imitate --robot-url`: watch live, imitate on the robot, write the results to
     ``out`` as the offline job does (see the module doc): a folder holding a previous run's
@@ -317,15 +316,14 @@ def imitate_live(config: ImitationConfig, out: Path, options: LiveOptions,
             if options.dry_run:
                 return dry_run(robot, arm, options)
             return _imitate(robot, arm, config, out, options, inputs, t_start, write_log,
-                            quiet, force, executing, report)
+                            force, hooks)
     finally:
         robot.close()
 
 
 def _imitate(robot: NaoqiRobot, arm: Arm, config: ImitationConfig, out: Path,
              options: LiveOptions, inputs: Any, t_start: float, write_log: bool,
-             quiet: bool, force: bool, executing: Step | None, report: Report | None
-             ) -> dict[str, Any]:
+             force: bool, hooks: Hooks) -> dict[str, Any]:
     backend = NaoqiBackend(robot, arm, options.speed_fraction)
     spec = load_robot(config.robot).description.cameras["top"]
     counts = LiveCamera(options.fps)
@@ -364,11 +362,10 @@ def _imitate(robot: NaoqiRobot, arm: Arm, config: ImitationConfig, out: Path,
                     "robot_limits_rad": backend.robot_limits.tolist(),
                     "camera": {**camera_record(counts, n), "polls": camera.polls}}
                 try:
-                    m = finish(watched, config, stage, sink, t_start=t_start,
-                               model=inputs.model, open_backend=on_robot,
-                               executing=executing, report=report,
-                               extra={"robot": robot_section},
-                               config_extra={"backend": "naoqi", "robot_url": robot.url})
+                    m = finish(watched, config, stage, sink, inputs.model, on_robot,
+                               Extra(t_start=t_start, sections={"robot": robot_section},
+                                     config={"backend": "naoqi", "robot_url": robot.url}),
+                               hooks)
                 except RobotLost:
                     if sink is not None and backend.last_measured is not None:
                         # the execution is logged when it ends: the arm's last known state
@@ -387,8 +384,8 @@ def _imitate(robot: NaoqiRobot, arm: Arm, config: ImitationConfig, out: Path,
                     raise RobotLost(f"{exc}; the perception log so far is {kept_log}"
                                     ) from None
             raise
-    if not quiet:
-        print(f"wrote {out}: {', '.join(staging.written)}", file=sys.stdout)
+    if hooks.wrote is not None:
+        hooks.wrote(out, staging.written)
     return m
 
 

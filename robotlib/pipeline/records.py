@@ -1,11 +1,11 @@
-"""The typed records handed from step to step (DESIGN.md §3): plain, frozen, no hidden state.
+"""The typed records handed from step to step (DESIGN.md §3): plain, frozen, no hidden state;
+`robotlib steps` lists which step requires and which provides each.
 
-Per frame: `Observation` (what step 1 delivers: the camera frame and the camera that took it,
-and in simulation the ground truth) -> `PerceivedFrame` (step 5's stick figure and status).
-Per run: `Perception` (the perceived sequence) -> `JointTrajectory` (step 6) -> smoothed
-`JointTrajectory` (step 7) -> `Targets` (step 8) -> `robotlib.pipeline.execute.Execution`
-(step 9) -> `robotlib.pipeline.drawing.Drawing` (step 10) -> `robotlib.pipeline.metrics.Metrics`
-(step 11).
+Per frame: `Observation` (step 1: the camera frame and its camera, in simulation the ground
+truth) -> `PerceivedFrame` (step 5's stick figure and status). Per run: `Observations` ->
+`Perception` -> `InverseJoints` (step 6) -> `SmoothedJoints` (step 7) -> `Targets` (step 8),
+and at the path and figure levels `HandPath`; then `robotlib.pipeline.execute.Execution`,
+`robotlib.pipeline.drawing.Drawing` and `robotlib.pipeline.metrics.Metrics`.
 
 Arrays are radians and metres; a frame without a figure is a row of NaN.
 """

@@ -110,12 +110,14 @@ class Chain:
         return records
 
     def after(self, name: str) -> Chain:
-        """The rest of the chain after step ``name``, on inputs that hold what it gave."""
-        names = [s.name for s in self.steps]
-        k = names.index(name) + 1
+        """The rest of the chain after step ``name``, on inputs that hold what the steps up
+        to it gave (and those of the chain's inputs that the rest still needs)."""
+        k = [s.name for s in self.steps].index(name) + 1
         given = [t for s in self.steps[:k] for t in s.provides]
+        needed = {t for s in self.steps[k:] for t in s.requires}
         return Chain(f"{self.name} after {name}", self.about,
-                     tuple(dict.fromkeys((*self.inputs, *given))), self.steps[k:])
+                     tuple(t for t in dict.fromkeys((*self.inputs, *given)) if t in needed),
+                     self.steps[k:])
 
 
 def unlinked(chain: Chain) -> list[str]:

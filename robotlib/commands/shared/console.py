@@ -5,13 +5,15 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from robotlib.pipeline.job import Report
+    from robotlib.pipeline.job import Hooks, Report
 
 
 class Bar:
@@ -85,6 +87,19 @@ def report(*bars: Bar) -> Report:
             print(f"nothing was drawn: {reason} (metrics.json: drawing.no_drawing_reason)",
                   file=sys.stderr)
     return show
+
+
+def hooks(watching: str = "watching") -> Hooks:
+    """Progress bars (``watching``: what the first one says) and the summary, for a run on
+    the console."""
+    from robotlib.pipeline.job import Hooks
+
+    first, executing = Bar(watching), Bar("executing")
+    return Hooks(first, executing.step, report(first, executing), wrote)
+
+
+def wrote(out: Path, names: Sequence[str]) -> None:
+    print(f"wrote {out}: {', '.join(names)}")
 
 
 class Publisher:
