@@ -36,7 +36,7 @@ from vision.colour_table import ColourTable
 #: The files `imitate` writes to its folder (a previous run's refused without ``force``).
 IMITATE_OUTPUTS = ("metrics.json", "drawing.png", "joints.png", "scene.png", "perception.mcap")
 Report = Callable[[dict[str, Any]], None]
-Step = Callable[[float, NDArray[np.float64]], None]
+ControlStep = Callable[[float, NDArray[np.float64]], None]  # the time and the joints
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ class Hooks:
     """What a command shows as the job runs (by default nothing: an evaluation's cell)."""
 
     watching: Progress | None = None  # each frame watched (or perceived, from a log)
-    executing: Step | None = None  # each control step of the execution
+    executing: ControlStep | None = None  # each control step of the execution
     report: Report | None = None  # the metrics, once measured
     wrote: Callable[[Path, Sequence[str]], None] | None = None  # the files moved into place
 
