@@ -312,26 +312,34 @@ def private_reaches(source: str, filename: str = "<source>") -> list[str]:
     return out
 
 
-#: Reaches into private names still in files whose owners are changing them (emptied at merge):
-#: argparse has no public name for the sub-parsers object the commands' ``register`` takes.
-PENDING_PRIVATE = {f"robotlib/commands/{name}.py" for name in (
-    "bench", "demo", "evaluate", "fuzzy", "imitate", "log", "msi", "naoqi_sim", "record",
-    "replay", "train", "view")}
+#: The one place allowed a library's private names, and which: argparse has no public name for
+#: the types of what ``add_subparsers`` and ``add_argument_group`` return.
+ARGPARSE_SEAM = ("robotlib/commands/shared/options.py",
+                 {"argparse._SubParsersAction", "argparse._ArgumentGroup"})
 
 
 def test_no_private_name_is_taken_from_another_module():
     # the library and its tools; the tests may pin a private helper of the module they test
-    offenders, pending = [], set()
+    seam_file, seam_names = ARGPARSE_SEAM
+    offenders = []
     for pkg in (*PACKAGES, "tools"):
         for p in sources(pkg):
             rel = p.relative_to(ROOT).as_posix()
-            found = private_reaches(p.read_text(), rel)
-            if rel in PENDING_PRIVATE:
-                pending |= {rel} if found else set()
-                continue
-            offenders += [f"{rel}:{f}" for f in found]
-    assert offenders == []
-    assert pending == PENDING_PRIVATE, f"fixed: drop {PENDING_PRIVATE - pending} from the list"
+            offenders += [f"{rel}:{f}" for f in private_reaches(p.read_text(), rel)]
+    allowed = [o for o in offenders if o.startswith(seam_file + ":")
+               and any(name in o for name in seam_names)]
+    assert sorted(set(offenders) - set(allowed)) == []
+
+
+def test_the_argparse_seam_still_names_argparse_classes():
+    # fails when argparse renames the classes the seam names (then the aliases must follow)
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    assert type(parser.add_subparsers()).__name__ == "_SubParsersAction"
+    assert type(parser.add_argument_group("g")).__name__ == "_ArgumentGroup"
+    source = (ROOT / ARGPARSE_SEAM[0]).read_text()
+    assert all(name in source for name in ARGPARSE_SEAM[1])
 
 
 def test_the_private_name_check_finds_made_up_offenders():

@@ -601,7 +601,8 @@ def run_log_bench(table: ColourTable, seed: int = 0) -> dict:
 
     read_fps = read_speed(n_frames=300, seed=seed)
     with tempfile.TemporaryDirectory(prefix="bench-") as tmp:
-        from robotlib.pipeline.job import open_log, watch
+        from robotlib.pipeline.messages import open_log
+        from robotlib.pipeline.watch import watch
 
         config = ImitationConfig(figure="circle", seed=seed)
         log = Path(tmp) / "circle.mcap"

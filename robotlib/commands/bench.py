@@ -8,10 +8,10 @@ import json
 from pathlib import Path
 from typing import Any
 
-from robotlib.commands.imitate import seed
+from robotlib.commands.shared.options import SubParsers, seed
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     p = sub.add_parser("bench", help="measure speed and accuracy", description=__doc__)
     p.add_argument("what", nargs="?",
                    choices=("vision", "logs", "inverse", "evaluate", "naoqi", "all"),

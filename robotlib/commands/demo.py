@@ -11,13 +11,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robotlib.commands.imitate import add_force
+from robotlib.commands.shared.console import hooks
+from robotlib.commands.shared.options import SubParsers, add_force
 
 #: The file demo writes beside imitate's.
 CAMERA_VIEW = "camera_view.png"
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     p = sub.add_parser("demo", help="run the main job on its default", description=__doc__)
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
     add_force(p)
@@ -40,5 +41,5 @@ def run(args: argparse.Namespace) -> int:
                          config.robot)
 
     imitate(config, args.out, force=args.force, names=(*IMITATE_OUTPUTS, CAMERA_VIEW),
-            extra=camera)
+            extra=camera, hooks=hooks())
     return 0

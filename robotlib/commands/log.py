@@ -7,6 +7,7 @@ import argparse
 import json
 from pathlib import Path
 
+from robotlib.commands.shared.options import SubParsers
 from robotlib.common.errors import BadInput
 from robotlib.log.crop import crop_log, parse_frames, same_file
 from robotlib.log.reader import LogInfo, LogReader
@@ -14,7 +15,7 @@ from robotlib.log.recover import display_name, recover_log
 from robotlib.log.writer import partial_path
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: SubParsers) -> None:
     parser = subparsers.add_parser("log", help="inspect and crop perception logs (MCAP)",
                                    description=__doc__)
     sub = parser.add_subparsers(dest="log_command", metavar="LOG_COMMAND",

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from robotlib.commands.imitate import add_force
+from robotlib.commands.shared.options import SubParsers, add_force
 from robotlib.common.errors import BadInput
 
 HELP = """\
@@ -44,7 +44,7 @@ def _parse_sweep(text: str) -> list[float]:
     return sorted(set(values))
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+def register(subparsers: SubParsers) -> None:
     p = subparsers.add_parser(
         "msi", help="mental state inference toy simulator (two 2-D arms)", description=HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,

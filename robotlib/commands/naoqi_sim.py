@@ -11,12 +11,12 @@ import sys
 from pathlib import Path
 from types import FrameType
 
-from robotlib.commands.imitate import frame_rate, seed
+from robotlib.commands.shared.options import SubParsers, frame_rate, seed
 from robotlib.common.errors import BadInput
 from robotlib.motion.figures import FIGURES
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     p = sub.add_parser("naoqi-sim", help="serve a simulated Nao over NAOqi",
                        description=__doc__)
     src = p.add_mutually_exclusive_group(required=True)

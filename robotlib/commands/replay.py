@@ -9,13 +9,14 @@ import argparse
 from pathlib import Path
 
 from robotlib.backends.registry import BACKENDS
-from robotlib.commands.imitate import add_force
+from robotlib.commands.shared.console import hooks
+from robotlib.commands.shared.options import SubParsers, add_force
 from robotlib.pipeline.config import LEVELS
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure import SOURCES
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     p = sub.add_parser("replay", help="imitate from a recorded perception log",
                        description=__doc__)
     p.add_argument("log", type=Path, help="a perception log (.mcap)")
@@ -32,11 +33,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from robotlib.pipeline.job import replay
+    from robotlib.pipeline.recorded import replay
 
     replay(args.log, args.out, {"perception": args.perception,
                                 "colour_table": args.colour_table, "inverse": args.inverse,
                                 "inverse_models": args.inverse_models,
                                 "backend": args.backend, "level": args.level},
-           force=args.force)
+           force=args.force, hooks=hooks("perceiving"))
     return 0

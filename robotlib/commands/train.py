@@ -11,11 +11,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from robotlib.commands.imitate import seed
+from robotlib.commands.shared.options import SubParsers, seed
 from robotlib.inverse.workspace import WORKSPACES
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     p = sub.add_parser("train", help="rebuild trained artefacts from a seed",
                        description=__doc__)
     what = p.add_subparsers(dest="what", metavar="WHAT", required=True)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robotlib.commands.shared.options import SubParsers
 from robotlib.common.errors import BadInput
 
 
@@ -21,7 +22,7 @@ def _angles(text: str) -> np.ndarray:
     return values
 
 
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def register(sub: SubParsers) -> None:
     p = sub.add_parser("view", help="render the robot's camera view of the default scene",
                        description=__doc__)
     p.add_argument("--out", type=Path, required=True, help="PNG file to write")
