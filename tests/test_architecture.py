@@ -242,6 +242,7 @@ ONE_OF_EACH: dict[str, str] = {
     "action_table": "robotlib/gesture/actions.py",
     "resample_by_arc_length": "robotlib/arc_length.py",
     "cumulative_arc_length": "robotlib/arc_length.py",
+    "hand_path": "robotlib/gesture/read.py",
 }
 
 
