@@ -1,25 +1,15 @@
 """The fuzzy imitation experiment between two robots (thesis §4.5, Fig. 4.11; DESIGN.md §12).
 
-1. Learning. The actor makes ``n_train`` steps of smooth random motion within its joint ranges;
-   at each step the imitator perceives the actor's marker blobs through its own camera
-   (`robotlib.fuzzy.perception`), and the actor's joints are fuzzified (5 sets per joint,
-   `robotlib.fuzzy.membership`). One network per membership function learns features ->
-   membership (`robotlib.fuzzy.learning`).
-2. Imitation. On a fresh motion (another seed) the imitator watches the whole demonstration,
-   predicts the memberships frame by frame, defuzzifies them onto its OWN joint ranges (after
-   flipping the sets of reversed joints), optionally smooths the joint sequence with a centred
-   moving average (``smooth_window`` frames, like the main job's post-processing, DESIGN.md §7;
-   off by default: on the Aibo pairs, seeds 0 and 2, a window of 5 changed the worst joint's
-   error by -0.003..+0.013 of the range, no gain), then reproduces the sequence
-   through a robot backend
-   (PyBullet position control, one command per camera frame). It watches first and moves
-   afterwards, so that its own moving leg never enters its view.
-3. Scoring. The measured imitator joints against the actor's true joints mapped linearly onto
-   the imitator's ranges (`membership.map_range`), RMS as a fraction of each joint's range.
-   A diagnostic: the angle between the actor's and the imitator's arm segments (upper, lower),
-   each in its own body frame (x forward, y left, z up), which is near 0 only when the two arms
-   really take the same pose; and, when the one-to-one mapping is broken (a free actor joint
-   that no imitator joint corresponds to), how far that joint alone turns the actor's segments.
+`run_fuzzy(FuzzyConfig(actor=..., imitator=...))` learns, imitates and scores one pair:
+
+1. Learning: the actor moves at random (`smooth_random_motion`); the imitator perceives its
+   markers (`robotlib.fuzzy.perception`) and 15 networks learn features -> memberships.
+2. Imitation: on a fresh motion the imitator predicts the memberships, defuzzifies them onto
+   its own ranges, optionally smooths them (``smooth_window``, the smooth step's
+   `robotlib.pipeline.smooth.moving_average`) and plays them through a robot backend.
+3. Scoring: RMS against the actor's true joints mapped onto the imitator's ranges, as a
+   fraction of each range; the angle between the two arms' segments as a diagnostic.
+The measured figures are in the README ("The fuzzy imitation").
 """
 
 from __future__ import annotations
@@ -29,7 +19,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import uniform_filter1d
 
 from robotlib.backends.stage import Stage, open_stage
 from robotlib.common.errors import BadInput
@@ -37,6 +26,7 @@ from robotlib.fuzzy.learning import LearningCurves, MembershipNetworks
 from robotlib.fuzzy.membership import N_SETS, defuzzify_joints, fuzzify_joints, map_range
 from robotlib.fuzzy.perception import Perceiver, fill_missing, select_inputs
 from robotlib.fuzzy.scenes import FuzzyScene, make_scene
+from robotlib.pipeline.smooth import moving_average
 
 FuzzyStage = Stage[FuzzyScene]
 
@@ -56,12 +46,15 @@ class FuzzyConfig:
     inputs: str = "centre-area"
     hidden_units: int = 6
     n_iterations: int = 1000
-    smooth_window: int = 1  # frames of the centred moving average of the targets; 1: none
+    smooth_window: int = 1  # frames (odd) of the centred moving average of the targets; 1: none
 
     def check(self) -> FuzzyConfig:
         for name in ("n_train", "n_test", "hidden_units", "n_iterations", "smooth_window"):
             if int(getattr(self, name)) < 1:
                 raise BadInput(f"{name} must be a positive integer, got {getattr(self, name)}")
+        if self.smooth_window % 2 == 0:
+            raise BadInput(f"smooth_window must be odd (a centred average), got "
+                           f"{self.smooth_window}")
         if self.n_train < 80:
             raise BadInput(f"n_train must be at least 80 steps, got {self.n_train}")
         return self
@@ -240,7 +233,7 @@ def run_fuzzy(config: FuzzyConfig, progress: Progress | None = None) -> FuzzyRes
         rev = np.array(scene.reversed_)
         mu_pred = np.where(rev[None, :, None], mu_pred[:, :, ::-1], mu_pred)
         raw_target = defuzzify_joints(mu_pred, scene.imitator_limits_rad)
-        target = uniform_filter1d(raw_target, size=cfg.smooth_window, axis=0, mode="nearest")
+        target = moving_average(raw_target, cfg.smooth_window)
         expected = map_range(test_q[:, :n_mapped], scene.actor_limits_rad,
                              scene.imitator_limits_rad, rev)
 
