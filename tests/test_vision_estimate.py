@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from blob_oracle import blobs
 
-from robotlib.pipeline.blobs import blobs
 from robotlib.pipeline.markers import MarkerRules, markers
 from vision import (
     BadInput,

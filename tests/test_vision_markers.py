@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from blob_oracle import blobs as find_blobs
 
-from robotlib.pipeline.blobs import blobs as find_blobs
 from robotlib.pipeline.markers import MarkerRules, markers
 from vision import DEFAULT_CLASSES, BadInput, Blob, Marker, Markers, find_markers
 from vision.markers import marker_colour_index

@@ -180,8 +180,7 @@ def test_a_whole_frame_gives_the_blobs_of_classify_then_blobs(table, noisy) -> N
     components than it planned. The order: by colour, then by decreasing area; among blobs of
     one area ours are in the raster order of their first pixel, cv2's in its own (by 2x2
     blocks), which no marker rule looks at (equal largest areas are ambiguous either way)."""
-    from robotlib.pipeline.blobs import blobs
-    from robotlib.pipeline.classify import classify_with_boxes
+    from blob_oracle import blobs, classify_with_boxes
 
     finder = MarkerFinder(table, track=False)
     tight = MarkerFinder(table, track=False)

@@ -1,19 +1,13 @@
-"""Step 4 of DESIGN.md §3: blobs -> the shoulder, elbow and wrist markers; and `MarkerFinder`,
-steps 2 to 4 for one frame: the one vision chain of the product.
+"""Steps 2 to 4 of DESIGN.md §3, the one vision chain of the product: a YUV422 frame -> the
+blobs of the marker colours -> the shoulder, elbow and wrist markers.
 
-Requires: the blobs of the marker colours (step 3) and which class index each joint's marker
-colour is (`vision.markers.marker_colour_index`).
-Provides: `vision.markers.Markers`: per joint the largest plausible blob's centre and area, or
-why there is none (missing, ambiguous), never guessed (thesis §4.6.1, DESIGN.md §6).
-
-`MarkerFinder.find` runs steps 2 to 4 on a frame and times each stage; the main job, the
-replay and the benchmark find markers through it. A whole frame is classified and labelled in
-one pass (`vision.lookup.label_frame`: each pixel looked up once, the marker colours' runs
-joined as the rows are classified), which gives the blobs that classify
-(`robotlib.pipeline.classify`) and then blobs (`robotlib.pipeline.blobs`) give, without
-writing the class image. Between whole frames only windows around the markers of the frames
-before are classified and labelled (`vision.tracking`), with the same answer as the whole
-frame would give.
+`MarkerFinder(table).find(frame)` gives a `MarkerObservation` (blobs, `vision.markers.Markers`,
+stage times); every user of markers runs it: the main job, the replay, the benchmark, the fuzzy
+perception and the station's vision tester. A marker is each joint's largest plausible blob
+(`MarkerRules`), or why there is none (missing, ambiguous), never guessed (thesis §4.6.1,
+DESIGN.md §6). A whole frame is classified and labelled in one pass (`vision.lookup.label_frame`);
+between whole frames only windows around the markers before are (`vision.tracking`), with the
+same answer. `class_image` gives the class image the chain never writes, for display.
 """
 
 from __future__ import annotations
@@ -23,14 +17,16 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import NDArray
 
-from robotlib.pipeline.blobs import MIN_AREA_PX
 from vision.blobs import Blob, blob_of_component
 from vision.colour_table import ColourTable
 from vision.frame import YUV422Frame
 from vision.lookup import COMP_AREA, COMP_WINDOW, label_frame
 from vision.markers import JOINTS, Markers, find_markers, marker_colour_index
 from vision.tracking import Track, WindowTracker
+
+MIN_AREA_PX = 4  # smaller components are sensor noise, not markers (pixels)
 
 
 @dataclass(frozen=True)
@@ -150,10 +146,14 @@ class MarkerFinder:
         if self.tracker is not None:
             self.tracker.warm_up()
 
+    def class_image(self, frame: YUV422Frame) -> NDArray[np.uint8]:
+        """The (H, W) class image of a frame (step 2 alone, which `find` never writes)."""
+        return self.table.classify(frame)
+
     def _full(self, frame: YUV422Frame) -> MarkerObservation:
         """The whole frame in one pass: each pixel looked up once, the marker colours labelled
-        as they are classified (`vision.lookup.label_frame`): the blobs that steps 2 and 3
-        (`classify_with_boxes`, then `blobs`) give, without the class image."""
+        as they are classified (`vision.lookup.label_frame`): the blobs that OpenCV's
+        components give on the class image (tests/blob_oracle.py), without the class image."""
         t0 = time.perf_counter()
         data = frame.data
         n = label_frame(data, self.table.lut, self.table.bits, self._classes, self._comps)

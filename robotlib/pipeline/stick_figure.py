@@ -4,16 +4,11 @@ Requires: `Observation` records in frame order, the first ``n_register`` of them
 registration (the arm stretched out in the image plane, thesis Fig. 4.13).
 Provides: one `PerceivedFrame` per observation.
 
-The sources (`SOURCES`, chosen by name; B-Human's percept oracle is the model, STYLE.md §3):
-
-- ``perspective``: the vision chain (`robotlib.pipeline.markers.MarkerFinder`) and our
-  perspective method (`vision.perspective`);
-- ``thesis``: the same chain and the thesis's orthographic method (`vision.orthographic`);
-- ``oracle``: the demonstrator's true stick figure from the simulator, in place of vision, to
-  separate perception error from the inverse models' and the execution's.
-
-`bridge_gaps` then fills short runs of frames without a figure (a marker lost for a moment)
-between frames with one, and says so in their status (``interpolated``).
+`PERCEPTION` registers every perception variant of the product; `SOURCES` holds the ones that
+give a stick figure, chosen by name: ``perspective`` and ``thesis`` (the vision chain,
+`robotlib.pipeline.markers.MarkerFinder`, then our perspective or the thesis's orthographic
+method) and ``oracle`` (the simulator's true figure, in place of vision). `bridge_gaps` then
+fills short runs of frames without a figure, with status ``interpolated``.
 """
 
 from __future__ import annotations
@@ -205,13 +200,20 @@ def _orthographic(camera: Camera | None, n: int) -> StickFigureEstimator:
 
 
 @dataclass(frozen=True)
-class SourceSpec:
-    """A registered source: whether it needs frames (and so a colour table), and its factory
-    from (the colour table or None, registration frames)."""
+class PerceptionSpec:
+    """A perception variant (`PERCEPTION`): whether it reads camera frames (and so needs a
+    colour table) or the simulator's truth in their place, and what it is."""
 
     needs_frames: bool
-    build: Callable[[ColourTable | None, int], StickFigureSource]
     about: str
+
+
+@dataclass(frozen=True)
+class SourceSpec(PerceptionSpec):
+    """A perception variant the main job runs (`SOURCES`): its stick-figure source's factory
+    from (the colour table or None, registration frames)."""
+
+    build: Callable[[ColourTable | None, int], StickFigureSource]
 
 
 def _vision(estimator: Callable[[Camera | None, int], StickFigureEstimator],
@@ -224,13 +226,18 @@ def _vision(estimator: Callable[[Camera | None, int], StickFigureEstimator],
     return build
 
 
-SOURCES: Registry[SourceSpec] = Registry("perception method", {
-    "perspective": SourceSpec(True, _vision(_perspective, perspective.warm_up),
-                              "vision, perspective method (ours)"),
-    "thesis": SourceSpec(True, _vision(_orthographic), "vision, the thesis's orthographic "
-                         "method"),
-    "oracle": SourceSpec(False, lambda table, n: OracleSource(n), "the simulator's true figure"),
+#: Every perception variant of the product; the fuzzy perception registers its own
+#: (`robotlib.fuzzy.perception`) and shares ``oracle``.
+PERCEPTION: Registry[PerceptionSpec] = Registry("perception method", {
+    "perspective": SourceSpec(True, "vision, perspective method (ours)",
+                              _vision(_perspective, perspective.warm_up)),
+    "thesis": SourceSpec(True, "vision, the thesis's orthographic method", _vision(_orthographic)),
+    "oracle": SourceSpec(False, "the simulator's truth in place of vision (the true figure; "
+                         "for the fuzzy imitation, the renderer's labels)",
+                         lambda table, n: OracleSource(n)),
 })
+#: The variants that give a stick figure, the ones the main job runs.
+SOURCES: Registry[SourceSpec] = PERCEPTION.of_type("perception method", SourceSpec)
 
 
 def _slerp(a: NDArray[np.float64], b: NDArray[np.float64], w: float) -> NDArray[np.float64]:
