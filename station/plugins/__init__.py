@@ -1,9 +1,9 @@
 """The plugin host: what a plugin is, how plugins are found, and how messages reach them.
 
 A plugin is a class derived from `Plugin`. It declares ``name``, a one-line ``title`` and the
-``topics`` it consumes; the host hands it each message of those topics (`consume`) and asks it
-for a `View` (`render`): an RGB image (H, W, 3) uint8 and a short text summary. Plugins keep
-whatever history they need; they never see other topics.
+``topics`` it consumes, reads its options in `Plugin.setup`; the host hands it each message of
+those topics (`consume`) and asks it for a `View` (`render`): an RGB image (H, W, 3) uint8 and
+a short text summary. Plugins keep whatever history they need; they never see other topics.
 
 **Seeking.** A plugin's view is a function of the messages it consumed since it was made. To
 show the state at another time the host makes the plugins afresh (`PluginHost.reset`) and
@@ -85,6 +85,11 @@ class Plugin(ABC):
         self.options: dict[str, str] = dict(options or {})
         self.consumed = 0
         self.log_start_ns: int | None = None
+        self.setup()
+
+    def setup(self) -> None:  # noqa: B027 - a hook, empty unless a plugin needs it
+        """Read the options (BadInput for a bad value) and make the plugin's state; called
+        once ``self.options`` is set."""
 
     @abstractmethod
     def consume(self, message: Message) -> None:
@@ -111,8 +116,8 @@ class ResultPlugin(Plugin):
     produced_by: ClassVar[str]
 
     def __init__(self, options: Mapping[str, str] | None = None) -> None:
-        super().__init__(options)
         self.cursor: int | None = None
+        super().__init__(options)
 
     def consume(self, message: Message) -> None:  # no topics: never called
         pass

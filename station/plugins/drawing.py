@@ -14,7 +14,6 @@ other) and the shape error between them.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,8 +36,7 @@ class Drawing(Plugin):
     title = "drawing: the robot's figure beside the demonstrated one"
     topics = (topics.TRUTH_MARKERS, topics.JOINT_STATE, topics.CONTROLLER_STATE, topics.PEN)
 
-    def __init__(self, options: Mapping[str, str] | None = None) -> None:
-        super().__init__(options)
+    def setup(self) -> None:
         self._robot_name = self.options.get("robot", "nao")
         self._arm_name = self.options.get("arm", "right")
         self._point = self.options.get("point", "hand")

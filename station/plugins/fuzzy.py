@@ -48,8 +48,7 @@ class Fuzzy(ResultPlugin):
     result_format = "imitation.fuzzy-series/1"
     produced_by = "robotlib fuzzy --out DIR"
 
-    def __init__(self, options: dict[str, str] | None = None) -> None:
-        super().__init__(options)
+    def setup(self) -> None:
         self.data: dict[str, Any] | None = None
 
     def load(self, data: dict[str, Any], folder: Path) -> None:

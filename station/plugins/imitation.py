@@ -48,8 +48,7 @@ class Imitation(Plugin):
     title = "imitation: joint targets, smoothing, equal-interval targets, measured joints"
     topics = (topics.JOINT_TARGETS, topics.JOINT_STATE, topics.CONTROLLER_STATE)
 
-    def __init__(self, options: Mapping[str, str] | None = None) -> None:
-        super().__init__(options)
+    def setup(self) -> None:
         self.window = _positive_int(self.options, "window", WINDOW)
         if self.window % 2 == 0:
             raise BadInput(f"option window must be odd (a centred average), got {self.window}")

@@ -48,8 +48,7 @@ class Msi(ResultPlugin):
     result_format = "imitation.msi-series/1"
     produced_by = "robotlib msi --out DIR"
 
-    def __init__(self, options: dict[str, str] | None = None) -> None:
-        super().__init__(options)
+    def setup(self) -> None:
         self.trial: dict[str, Any] | None = None
         self.run: dict[str, Any] = {}
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -27,8 +25,7 @@ class RawImage(Plugin):
     title = "raw camera image"
     topics = (topics.FRAME,)
 
-    def __init__(self, options: Mapping[str, str] | None = None) -> None:
-        super().__init__(options)
+    def setup(self) -> None:
         self._last: Message | None = None
         self._first_ns: int | None = None
 

@@ -12,7 +12,6 @@ true one.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -38,8 +37,7 @@ class StickFigures(Plugin):
     title = "stick figures: perceived, true, robot"
     topics = (topics.STICK_FIGURE, topics.TRUTH_STICK_FIGURE, topics.JOINT_STATE)
 
-    def __init__(self, options: Mapping[str, str] | None = None) -> None:
-        super().__init__(options)
+    def setup(self) -> None:
         self._robot_name = self.options.get("robot", "nao")
         self._arm_name = self.options.get("arm", "right")
         self._arm: Arm | None = None

@@ -1,19 +1,18 @@
 """The vision tester: the class image with the blobs' ellipses and the marker labels.
 
-Thesis §4.2 (Cerberus's vision tester). The frame is classified here with a colour table and
-shown in the classes' display colours: by default the product's own table
+Thesis §4.2 (Cerberus's vision tester). The frame is classified with a colour table and shown
+in the classes' display colours: by default the product's own table
 (``robotlib/models/colour-table-default.npz``, the one `robotlib imitate` perceives with), or
 option ``table=PATH``; ``table=none`` shows the frame dimmed instead. The ellipses come from
-the log's ``/vision/blobs`` (what the robot found); if the log has none and a table is used,
-blobs are found here by the main job's own step (`robotlib.pipeline.blobs`). Markers
-(``/vision/markers``) are labelled S, E, W; an occluded marker is listed as such.
+the log's ``/vision/blobs`` and the markers (labelled S, E, W) from ``/vision/markers``; where
+the log has none and a table is used, the product's vision chain finds them here
+(`robotlib.pipeline.markers.MarkerFinder`, whole frames).
 """
 
 from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping
 from pathlib import Path
 
 import cv2
@@ -21,7 +20,7 @@ import numpy as np
 
 from robotlib.common.errors import BadInput
 from robotlib.log import topics
-from robotlib.pipeline.blobs import blobs as find_blobs
+from robotlib.pipeline.markers import MarkerFinder
 from station import draw
 from station.plugins import Plugin, View
 from station.plugins.raw import frame_rgb
@@ -62,9 +61,9 @@ class VisionTester(Plugin):
     title = "vision tester: class image, blob ellipses, markers"
     topics = (topics.FRAME, topics.BLOBS, topics.MARKERS)
 
-    def __init__(self, options: Mapping[str, str] | None = None) -> None:
-        super().__init__(options)
+    def setup(self) -> None:
         self.table = colour_table(self.options.get("table"))
+        self.finder = None if self.table is None else MarkerFinder(self.table, track=False)
         classes = self.table.classes if self.table else DEFAULT_CLASSES
         self._colours = {c.name: c.display_rgb for c in classes}
         self._names = [c.name for c in classes]
@@ -81,24 +80,33 @@ class VisionTester(Plugin):
         else:
             self._markers = message.data
 
-    def _base(self) -> tuple[np.ndarray, list[dict], str]:
+    def _base(self) -> tuple[np.ndarray, list[dict], dict | None, str]:
+        """The image shown, the blobs and markers drawn on it (the log's, else found here),
+        and a summary of the classes."""
         assert self._frame is not None
         d = self._frame.data
-        if self.table is None:
+        if self.table is None or self.finder is None:
             rgb = (frame_rgb(self._frame).astype(np.float32) * 0.55 + 60).astype(np.uint8)
-            return rgb, self._blobs, "no colour table (option table=PATH): frame dimmed"
+            return (rgb, self._blobs, self._markers,
+                    "no colour table (option table=PATH): frame dimmed")
         frame = YUV422Frame.from_bytes(d["data"], d["width_px"], d["height_px"])
-        classes = self.table.classify(frame)
-        blobs = self._blobs
-        if not blobs:
-            blobs = [{"colour": self._names[b.colour], "centre_px": list(b.centre_px),
-                      "area_px": b.area_px, "orientation_rad": b.orientation_rad,
-                      "major_px": b.major_axis_px, "minor_px": b.minor_axis_px}
-                     for b in find_blobs(classes)]
+        classes = self.finder.class_image(frame)
+        blobs, markers = self._blobs, self._markers
+        if not blobs or markers is None:
+            seen = self.finder.find(frame, full=True)
+            if not blobs:
+                blobs = [{"colour": self._names[b.colour], "centre_px": list(b.centre_px),
+                          "area_px": b.area_px, "orientation_rad": b.orientation_rad,
+                          "major_px": b.major_axis_px, "minor_px": b.minor_axis_px}
+                         for b in seen.blobs]
+            if markers is None:
+                markers = {j: None if m is None else
+                           {"u_px": m.centre_px[0], "v_px": m.centre_px[1], "area_px": m.area_px}
+                           for j, m in ((j, seen.markers.marker(j)) for j, _ in _JOINTS)}
         counts = np.bincount(classes.ravel(), minlength=len(self._names))
         share = ", ".join(f"{n} {100 * c / classes.size:.1f}%"
                           for n, c in zip(self._names, counts, strict=True) if c and n != "none")
-        return self.table.colourise(classes), blobs, f"classes: {share or 'none'}"
+        return self.table.colourise(classes), blobs, markers, f"classes: {share or 'none'}"
 
     def _colour_name(self, colour: str) -> str:
         """A blob's colour: a class name, or a class index written as digits."""
@@ -109,7 +117,7 @@ class VisionTester(Plugin):
     def render(self) -> View:
         if self._frame is None:
             return View(draw.placeholder(640, 480, "no camera frame yet"), "no frame")
-        base, blobs, summary = self._base()
+        base, blobs, markers, summary = self._base()
         img = np.ascontiguousarray(draw.fit(base, SCALE * base.shape[1]))
         lines = [summary, f"{len(blobs)} blobs"]
         for b in blobs:
@@ -121,10 +129,10 @@ class VisionTester(Plugin):
             cv2.ellipse(img, (round(u), round(v)), (a, bb), ang, 0, 360, (0, 0, 0), 3,
                         cv2.LINE_AA)
             cv2.ellipse(img, (round(u), round(v)), (a, bb), ang, 0, 360, colour, 1, cv2.LINE_AA)
-        if self._markers is not None:
+        if markers is not None:
             seen = []
             for joint, letter in _JOINTS:
-                m = self._markers.get(joint)
+                m = markers.get(joint)
                 if m is None:
                     seen.append(f"{joint} occluded")
                     continue
