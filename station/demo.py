@@ -1,16 +1,13 @@
 """A coherent, seeded demonstration log for the station's views (not a simulation).
 
-`robotlib.log.synthetic` fills every topic with independent random values, which exercises the
-format but draws nonsense. This log is consistent across topics, so that each plugin's view can
-be read: the demonstrator's wrist draws a circle (or a line) on a board in front of them; the
-elbow follows from two-link geometry; the Nao V3.2 top camera (`nao_top_camera`) sees three
-marker discs (green shoulder, red elbow, yellow wrist) drawn with a pinhole projection into a
-noisy YUV422 frame; blobs and markers are the discs' true ellipses; the perceived stick figure
-is the true one plus Gaussian noise after 10 registration frames; the joint targets are the
-closed-form inverse (`robotlib.inverse.closed_form`) of the perceived figure, and the measured
-joints follow them with a first-order lag.
+Unlike `robotlib.log.synthetic` (random values in every topic), every topic agrees: the
+demonstrator draws a scripted figure (`robotlib.motion.figures.make_figure`); the Nao V3.2 top
+camera (`nao_top_camera`) sees three marker discs drawn into a noisy YUV422 frame; blobs and
+markers are the discs' true ellipses; the perceived stick figure is the true one plus Gaussian
+noise after the registration frames; the joint targets are its closed-form inverse
+(`robotlib.inverse.closed_form`) and the measured joints follow them with a first-order lag.
 
-    python -m station.demo OUT.mcap [--frames N] [--figure circle|hline|vline] [--seed S]
+    python -m station.demo OUT.mcap [--frames N] [--figure KIND] [--seed S]
 """
 
 from __future__ import annotations
@@ -27,47 +24,25 @@ from numpy.typing import NDArray
 from robotlib.inverse.closed_form import ClosedFormInverse
 from robotlib.log import CameraFrame, CameraModel, LogWriter, topics
 from robotlib.log.synthetic import FPS, nao_top_camera
+from robotlib.motion.figures import FIGURES, ArmGeometry, FigureSpec, make_figure
+from robotlib.motion.registration import REGISTRATION_FRAMES
 from robotlib.robots import load_robot
 from vision.colour_table import DEFAULT_CLASSES
 from vision.frame import rgb_to_frame
 from vision.stick_figure import stick_from_points
 
-SHOULDER_M = np.array([1.7, -0.05, 0.19])  # demonstrator's right shoulder in V
-UPPER_M, LOWER_M = 0.30, 0.27
+SHOULDER_M = np.array([1.7, -0.05, 0.19])  # demonstrator's right shoulder in V, facing +x
 MARKER_RADIUS_M = 0.035
-REGISTRATION_FRAMES = 10
 _COLOURS = {c.name: c.display_rgb for c in DEFAULT_CLASSES}
 
 
-def wrist_path(figure: str, n: int) -> NDArray[np.float64]:
-    """(n, 3) wrist points in V: the figure on a board 0.4 m in front of the shoulder."""
-    s = np.linspace(0.0, 1.0, n)
-    centre = SHOULDER_M + np.array([0.40, -0.22, 0.02])
-    p = np.repeat(centre[None], n, axis=0)
-    if figure == "circle":
-        a = 2 * np.pi * s
-        p[:, 1] += 0.12 * np.cos(a)
-        p[:, 2] += 0.12 * np.sin(a)
-    elif figure == "hline":
-        p[:, 1] += 0.15 - 0.30 * s
-    elif figure == "vline":
-        p[:, 2] += 0.15 - 0.30 * s
-    else:
-        raise ValueError(f"figure is circle, hline or vline, got {figure!r}")
-    return p
-
-
-def elbow_for(wrist: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The elbow of a two-link arm from SHOULDER_M to ``wrist`` (N, 3), bent outwards-down."""
-    d = wrist - SHOULDER_M
-    dist = np.linalg.norm(d, axis=1, keepdims=True)
-    u = d / dist
-    a = (UPPER_M ** 2 - LOWER_M ** 2 + dist ** 2) / (2 * dist)
-    h = np.sqrt(np.clip(UPPER_M ** 2 - a ** 2, 0.0, None))
-    hint = np.array([0.0, -0.6, -0.8])
-    n = hint - (u @ hint)[:, None] * u
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
-    return SHOULDER_M + a * u + h * n
+def arm_points(figure: str, n: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The elbow and wrist (each (n, 3), in V) of the demonstrator drawing ``figure`` on the
+    board of `robotlib.motion.figures` in n frames."""
+    motion = make_figure(FigureSpec(figure, duration_s=(n - 1) / FPS), FPS)
+    arm = ArmGeometry()
+    elbow = SHOULDER_M + arm.upper_arm_m * motion.upper[:n]
+    return elbow, elbow + arm.forearm_m * motion.lower[:n]
 
 
 def _project(camera: CameraModel, points: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -85,8 +60,7 @@ def write_demo_log(path: str | Path, n_frames: int = 90, figure: str = "circle",
     rng = np.random.default_rng(seed)
     camera = nao_top_camera()
     w, h = camera.width_px, camera.height_px
-    wrist = wrist_path(figure, n_frames)
-    elbow = elbow_for(wrist)
+    elbow, wrist = arm_points(figure, n_frames)
     shoulder = np.repeat(SHOULDER_M[None], n_frames, axis=0)
     truth = stick_from_points(shoulder, elbow, wrist)
     perceived = truth + rng.normal(0.0, 0.03, truth.shape)
@@ -142,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
                                  description="write a coherent demonstration log")
     ap.add_argument("out")
     ap.add_argument("--frames", type=int, default=90)
-    ap.add_argument("--figure", default="circle", choices=("circle", "hline", "vline"))
+    ap.add_argument("--figure", default="circle", choices=FIGURES)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
     print(write_demo_log(args.out, args.frames, args.figure, args.seed))
