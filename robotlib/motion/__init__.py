@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TypedDict, Unpack
 
 from robotlib.common.errors import BadInput
 from robotlib.motion.body_frame import arm_directions_in_body, body_axes
@@ -108,34 +109,25 @@ def arm_motion_from_points(
     )
 
 
-def load_motion(
-    path: str | Path,
-    markers: Mapping[str, str] | str | None = None,
-    fps: float = DEFAULT_FPS,
-    *,
-    max_gap_s: float = DEFAULT_MAX_GAP_S,
-    min_valid_fraction: float = DEFAULT_MIN_VALID_FRACTION,
-    phase_s: float = 0.0,
-    frame: str = "body",
-    segments_m: tuple[float, float] = DEMONSTRATOR_SEGMENTS_M,
-) -> ArmMotion:
-    """Load a recorded motion (.trc, .bvh, .c3d) as an `ArmMotion` at ``fps``, the first frame
-    ``phase_s`` after the recording's first valid sample, in ``frame`` (`body` or `world`, see
-    `arm_motion_from_points`).
+class MotionOptions(TypedDict, total=False):
+    """`load_motion`'s keyword options, as `arm_motion_from_points` takes them."""
+
+    max_gap_s: float
+    min_valid_fraction: float
+    phase_s: float
+    frame: str
+    segments_m: tuple[float, float]
+
+
+def load_motion(path: str | Path, markers: Mapping[str, str] | str | None = None,
+                fps: float = DEFAULT_FPS, **options: Unpack[MotionOptions]) -> ArmMotion:
+    """Load a recorded motion (.trc, .bvh, .c3d) as an `ArmMotion` at ``fps``; ``options`` as
+    `arm_motion_from_points` takes them (phase, frame ``body`` or ``world``, ...).
 
     ``markers`` overrides role names: a mapping or a ``"ROLE=NAME,..."`` string (roles:
     right_shoulder, right_elbow, right_wrist, left_shoulder, pelvis).
     """
-    return arm_motion_from_points(
-        read_points(path),
-        markers,
-        fps,
-        max_gap_s=max_gap_s,
-        min_valid_fraction=min_valid_fraction,
-        phase_s=phase_s,
-        frame=frame,
-        segments_m=segments_m,
-    )
+    return arm_motion_from_points(read_points(path), markers, fps, **options)
 
 
 __all__ = [
@@ -150,6 +142,7 @@ __all__ = [
     "ArmMotion",
     "Board",
     "FigureSpec",
+    "MotionOptions",
     "PointTrajectories",
     "RoleMap",
     "arm_directions_in_body",
