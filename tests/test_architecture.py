@@ -229,3 +229,43 @@ def test_topics_are_named_only_in_the_topic_table():
                  for p in sources(pkg) if p != table
                  for line, value in string_literals(p) if value in names]
     assert offenders == []
+
+
+#: "One of each": a name -> (the one module that may define it, what it is).
+ONE_OF_EACH = {"moving_average": ("robotlib/pipeline/smooth.py", "the moving average")}
+#: Names that bypass the one vision chain (`robotlib.pipeline.markers.MarkerFinder`) or the one
+#: moving average; OpenCV's components are the tests' oracle and the benchmark's baseline.
+SIDE_PATHS = ("find_blobs", "component_blobs", "connectedComponents",
+              "connectedComponentsWithStats", "uniform_filter1d")
+
+
+def side_paths(text: str, rel: str) -> list[str]:
+    """The definitions of a "one of each" name in a file ``rel`` (of source ``text``) other than
+    its one module, and the file's uses of a side path (imported or as an attribute)."""
+    found = []
+    for node in ast.walk(ast.parse(text, filename=rel)):
+        if isinstance(node, ast.FunctionDef | ast.ClassDef) and node.name in ONE_OF_EACH \
+                and ONE_OF_EACH[node.name][0] != rel:
+            found.append(f"{rel}:{node.lineno} defines {ONE_OF_EACH[node.name][1]} again")
+        names = [a.name for a in node.names] if isinstance(node, ast.ImportFrom) else \
+            [node.attr] if isinstance(node, ast.Attribute) else []
+        found += [f"{rel}:{node.lineno} uses {n}" for n in names if n in SIDE_PATHS]
+    return found
+
+
+def test_one_moving_average_and_one_vision_chain():
+    rels = [p.relative_to(ROOT).as_posix() for pkg in ("robotlib", "station")
+            for p in sources(pkg)]
+    bad = [f for rel in rels if not rel.startswith("robotlib/bench/")
+           for f in side_paths((ROOT / rel).read_text(), rel)]
+    assert not bad, bad
+
+
+def test_the_side_path_check_finds_one():
+    probe = ("from scipy.ndimage import uniform_filter1d\nimport cv2\n"
+             "n = cv2.connectedComponents\ndef moving_average(x):\n    return x\n")
+    assert {f.split(" ", 1)[1] for f in side_paths(probe, "robotlib/fuzzy/x.py")} == {
+        "uses uniform_filter1d", "uses connectedComponents", "defines the moving average again"}
+    assert side_paths(probe.split("def ")[0], "robotlib/pipeline/smooth.py") != []
+    assert side_paths("def moving_average(x):\n    return x\n",
+                      "robotlib/pipeline/smooth.py") == []

@@ -47,6 +47,7 @@ def test_bad_config_is_refused():
 @pytest.mark.parametrize("argv", [
     ["fuzzy", "--actor", "ers7", "--imitator", "ers210", "--nao-elbow-yaw", "free"],
     ["fuzzy", "--actor", "ers7", "--imitator", "ers210", "--train-steps", "20"],
+    ["fuzzy", "--actor", "ers7", "--imitator", "ers210", "--smooth", "4"],  # not centred
 ])
 def test_command_rejects_bad_input_with_exit_2(argv, tmp_path, capsys):
     assert main([*argv, "--out", str(tmp_path / "o")]) == 2

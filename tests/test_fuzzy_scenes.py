@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from blob_oracle import blobs
 
 from robotlib.backends.stage import Stage
 from robotlib.common.errors import BadInput
 from robotlib.fuzzy.experiment import motion_speed_rad_s, smooth_random_motion
+from robotlib.fuzzy.perception import MODES, Perceiver, blob_features, truth_frame, truth_table
 from robotlib.fuzzy.scenes import make_scene
+from vision.colour_table import DEFAULT_CLASSES
 
 
 @pytest.mark.parametrize("actor,imitator", [("ers210", "ers7"), ("nao", "ers210")])
@@ -88,3 +91,47 @@ def test_a_free_elbow_yaw_turns_only_the_nao_forearm():
             effect = free_joint_effect_deg(stage, q)
         assert effect["upper"] == pytest.approx(0.0, abs=1e-6)
         assert (effect["lower"] > 10.0) == lower_moves, effect
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_perception_runs_the_vision_chain_with_the_opencv_oracles_answer(mode):
+    """The fuzzy perception's features come from the product's vision chain (MarkerFinder);
+    on the same frames, OpenCV's components of the class image (tests/blob_oracle.py) give the
+    same blobs, so the same features."""
+    scene = make_scene("ers210", "ers7")
+    with Stage(scene) as stage:
+        cam = stage.imitator.description.cameras[scene.camera]
+        motion = smooth_random_motion(scene.moving_limits_rad, 120, 1 / cam.fps,
+                                      np.random.default_rng(5), motion_speed_rad_s(stage))
+        views = []
+        for q in motion[::15]:
+            stage.pose_actor(q)
+            views.append(stage.look())
+    colours = [m.colour for m in stage.actor.description.markers
+               if m.arm == scene.actor_arm]
+    p = Perceiver(colours, mode, np.random.default_rng(2)).fit(views, seed=1)
+    table = p.table if p.table is not None else truth_table(DEFAULT_CLASSES)
+    present = 0.0
+    for view in views:
+        frame = p.frame(view)
+        assert p.finder is not None
+        ours = blob_features(p.finder.find(frame, full=True).blobs, p.colour_index,
+                             frame.width_px, frame.height_px)
+        oracle = blob_features(blobs(table.classify(frame), p.colour_index), p.colour_index,
+                               frame.width_px, frame.height_px)
+        np.testing.assert_allclose(ours, oracle, rtol=0, atol=1e-9, equal_nan=True)
+        present += ours[0::6].sum()
+    assert present >= 2 * len(views)  # most markers are seen: the comparison is not empty
+
+
+def test_the_truth_frame_reads_back_to_its_classes():
+    rng = np.random.default_rng(0)
+    classes = rng.integers(0, len(DEFAULT_CLASSES), (24, 32)).astype(np.uint8)
+    table = truth_table(DEFAULT_CLASSES)
+    np.testing.assert_array_equal(table.classify(truth_frame(classes)), classes)
+    with pytest.raises(BadInput):
+        truth_frame(np.full((4, 4), len(DEFAULT_CLASSES), dtype=np.uint8))
+    with pytest.raises(BadInput):
+        Perceiver(["green", "blue", "yellow"], "oracle", rng)  # blue marks no joint
+    with pytest.raises(BadInput):
+        Perceiver(["green", "red", "yellow"], "perspective", rng)  # not a fuzzy variant

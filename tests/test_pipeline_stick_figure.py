@@ -9,7 +9,7 @@ import pytest
 
 from robotlib.common.errors import BadInput
 from robotlib.pipeline.records import GroundTruth, Observation, PerceivedFrame
-from robotlib.pipeline.stick_figure import MAX_GAP_FRAMES, SOURCES, bridge_gaps
+from robotlib.pipeline.stick_figure import MAX_GAP_FRAMES, PERCEPTION, SOURCES, bridge_gaps
 from vision.stick_figure import stick_error_deg
 
 
@@ -76,6 +76,20 @@ def test_every_source_is_chosen_by_name_and_an_unknown_one_is_bad_input() -> Non
         SOURCES["magic"]
     with pytest.raises(BadInput, match="colour table"):
         SOURCES["perspective"].build(None, 10)
+
+
+def test_one_perception_registry_holds_the_fuzzy_variants_too() -> None:
+    """The fuzzy perception registers its vision variant into PERCEPTION and shares its
+    oracle; SOURCES, the main job's choice, holds only the variants that give a figure."""
+    from robotlib.fuzzy.perception import MODES
+
+    assert set(MODES) <= set(PERCEPTION.names)
+    assert PERCEPTION["colour-table"].needs_frames and "colour-table" not in SOURCES
+    assert PERCEPTION["oracle"] is SOURCES["oracle"]
+    with pytest.raises(BadInput, match="unknown perception method 'colour-table'"):
+        SOURCES["colour-table"]
+    with pytest.raises(ValueError, match="registered twice"):
+        SOURCES.register("oracle", SOURCES["oracle"])
 
 
 def test_the_oracle_registers_then_gives_the_truth() -> None:

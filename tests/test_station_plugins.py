@@ -166,20 +166,24 @@ def test_raw_view_is_the_frame(demo_log: Path) -> None:
     assert "frame 39" in view.text
 
 
-def test_vision_tester_classifies_with_a_table_and_labels_markers(demo_log: Path,
-                                                                  tmp_path: Path) -> None:
-    with LogSource(demo_log, ["/camera/frame", "/vision/markers"]) as src:
-        msgs = list(src)
-    first = msgs[0].data
-    frame = YUV422Frame.from_bytes(first["data"], 320, 240)
+def _demo_table(msgs: list, folder: Path) -> str:
+    """A colour table trained on the demo log's first frame, seeded at its logged markers;
+    returns its file."""
+    frame = YUV422Frame.from_bytes(msgs[0].data["data"], 320, 240)
     mk = msgs[1].data
     seeds = [Seed(round(mk[j]["u_px"]), round(mk[j]["v_px"]), c)
              for j, c in (("shoulder", "green"), ("elbow", "red"), ("wrist", "yellow"))]
     seeds.append(Seed(5, 5, "black"))  # the background, so that it is not a marker colour
     mask = seed_mask(frame, seeds, DEFAULT_CLASSES, tolerance=30)
-    table = train_colour_table([frame], [mask], seed=0, bits=5)
-    table_file.save(table, tmp_path / "t.npz")
-    host = _host_after(demo_log, ["vision"], {"table": str(tmp_path / "t.npz")})
+    table_file.save(train_colour_table([frame], [mask], seed=0, bits=5), folder / "t.npz")
+    return str(folder / "t.npz")
+
+
+def test_vision_tester_classifies_with_a_table_and_labels_markers(demo_log: Path,
+                                                                  tmp_path: Path) -> None:
+    with LogSource(demo_log, ["/camera/frame", "/vision/markers"]) as src:
+        msgs = list(src)
+    host = _host_after(demo_log, ["vision"], {"table": _demo_table(msgs, tmp_path)})
     view = host.render("vision")
     last = msgs[-1].data
     img = view.image[22:]  # below the caption
@@ -189,6 +193,25 @@ def test_vision_tester_classifies_with_a_table_and_labels_markers(demo_log: Path
         # inside the disc, a few pixels from the centre cross: the class's display colour
         assert tuple(img[v + 4, u - 4]) == colour, joint
     assert "3 blobs" in view.text and "shoulder (" in view.text
+
+
+def test_vision_tester_runs_the_vision_chain_where_the_log_has_no_blobs(demo_log: Path,
+                                                                        tmp_path: Path) -> None:
+    """Frames alone: the tester finds the blobs and the markers with the product's chain
+    (MarkerFinder) where the log's own are."""
+    with LogSource(demo_log, ["/camera/frame", "/vision/markers"]) as src:
+        msgs = list(src)
+    host = PluginHost.create(["vision"], {"table": _demo_table(msgs, tmp_path)})
+    for m in msgs:
+        if m.topic == "/camera/frame":
+            host.dispatch(m)
+    logged = [m.data for m in msgs if m.topic == "/vision/markers"][-1]
+    text = host.render("vision").text
+    assert "3 blobs" in text, text
+    found = text.split("markers: ")[1]
+    for joint in ("shoulder", "elbow", "wrist"):
+        u, v = (float(x) for x in found.split(f"{joint} (")[1].split(")")[0].split(", "))
+        assert abs(u - logged[joint]["u_px"]) < 1.5 and abs(v - logged[joint]["v_px"]) < 1.5
 
 
 def test_stick_view_errors_match_the_log(demo_log: Path) -> None:
