@@ -47,9 +47,7 @@ class Fuzzy(ResultPlugin):
     result_file = "series.json"
     result_format = "imitation.fuzzy-series/1"
     produced_by = "robotlib fuzzy --out DIR"
-
-    def setup(self) -> None:
-        self.data: dict[str, Any] | None = None
+    data: dict[str, Any] | None = None  # the loaded series, checked (`load`)
 
     def load(self, data: dict[str, Any], folder: Path) -> None:
         t = _array(data, "t_s", (None,))
