@@ -1,18 +1,14 @@
 """Blobs: 8-connected components of one colour class, each approximated by an ellipse.
 
-Thesis §4.3, Fig. 4.6; DESIGN.md §6. Components come from ``cv2.connectedComponentsWithStats``
-on a per-class mask (only of the classes asked for, only inside the bounding box of that class's
-pixels); inside tracked windows `vision.lookup` labels them by runs instead, with the same
-components and the same raw moments, and `ellipse_from_moments` turns both into the same
-numbers. The ellipse comes from the component's
-second central moments (computed only inside its bounding box): with covariance eigenvalues
-l1 >= l2, the ellipse of the same second moments has semi-axes 2*sqrt(l1) and 2*sqrt(l2), so
-``major_axis_px = 4*sqrt(l1)`` and ``minor_axis_px = 4*sqrt(l2)`` are full axis lengths. A
-filled ellipse of axes (2a, 2b) gives back (2a, 2b).
-
-Pixel convention as in `vision.camera`: the centre of pixel (column i, row j) is (u, v) = (i, j).
-``orientation_rad`` is the major axis's angle from +u, counter-clockwise as seen on the screen
-(the thesis's ``atan2(-dv, du)`` convention), in (-pi/2, pi/2].
+Thesis §4.3, Fig. 4.6; DESIGN.md §6. The product's vision chain labels components by runs
+(`vision.lookup`, through `robotlib.pipeline.markers.MarkerFinder`) and makes each a `Blob` by
+`blob_of_component`. OpenCV's components (`find_blobs`, `component_blobs`) give the same blobs
+from a class image: they are kept only as the chain's test oracle (tests/blob_oracle.py) and the
+benchmark's baselines (`robotlib.bench.vision`). The ellipse has the component's second central
+moments: with covariance eigenvalues l1 >= l2, ``major_axis_px = 4*sqrt(l1)`` and
+``minor_axis_px = 4*sqrt(l2)`` are full axis lengths. Pixel (column i, row j) is centred at
+(u, v) = (i, j) (`vision.camera`); ``orientation_rad`` is the major axis's angle from +u,
+counter-clockwise on the screen (the thesis's ``atan2(-dv, du)``), in (-pi/2, pi/2].
 """
 
 from __future__ import annotations
