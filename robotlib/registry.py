@@ -1,12 +1,10 @@
 """Variants chosen by name: a small registry per step (perception, inverse model, backend, level)
 of the main job (`robotlib.pipeline`); `Registry.of_type` selects the entries one user runs.
 
-A registry maps a name to a factory. Looking up an unknown name is a `BadInput` that lists the
-known ones, so a job's configuration can be checked when it is built, before any work.
+A registry maps a name to a factory; an unknown name is a `BadInput` listing the known ones,
+so a job's configuration is checked when it is built, before any work.
 
 >>> r = Registry("colour", {"red": 1, "green": 2})
->>> r["green"], r.names
-(2, ('red', 'green'))
 >>> r["blue"]
 Traceback (most recent call last):
 ...

@@ -1,25 +1,14 @@
 """The plugin host: what a plugin is, how plugins are found, and how messages reach them.
 
-A plugin is a class derived from `Plugin`. It declares ``name``, a one-line ``title`` and the
-``topics`` it consumes, reads its options in `Plugin.setup`; the host hands it each message of
-those topics (`consume`) and asks it for a `View` (`render`): an RGB image (H, W, 3) uint8 and
-a short text summary. Plugins keep whatever history they need; they never see other topics.
-
-**Seeking.** A plugin's view is a function of the messages it consumed since it was made. To
-show the state at another time the host makes the plugins afresh (`PluginHost.reset`) and
-replays the log from its start up to that time (station/timeline.py), so a plugin needs no
-seek code of its own. ``log_start_ns`` is set by the host to the source's first log time (None
-for a live stream), so that a plugin can give times from the log start.
-
-A `ResultPlugin` shows a command's result folder instead (``fuzzy``: the output of
-``robotlib fuzzy``, ``msi``: of ``robotlib msi``), read from a documented JSON file.
-
+A `Plugin` declares ``name``, a one-line ``title`` and the ``topics`` it consumes, reads its
+options in `Plugin.setup`, takes each message of its topics (`consume`) and draws a `View`
+(`render`: an RGB image and a short text). To seek, the host makes the plugins afresh
+(`PluginHost.reset`) and replays the log up to that time (station/timeline.py); a plugin needs
+no seek code. A `ResultPlugin` shows a command's result folder instead (``fuzzy``, ``msi``).
 Plugins are found through the entry-point group ``station.plugins`` (name = the plugin's name,
-value = ``module:Class``), as in `simonw/llm`. The built-ins are registered the same way in the
-project's pyproject.toml; `BUILTIN_ENTRY_POINTS` holds the same entry points so that a source
-tree whose installed metadata predates them still finds its own built-ins. An installed entry
-point of the same name wins over that fallback, and a plugin that fails to load is reported, not
-fatal to the others.
+value = ``module:Class``, as in `simonw/llm`); `BUILTIN_ENTRY_POINTS` repeats the built-ins of
+pyproject.toml for a source tree whose installed metadata predates them. An installed entry
+point of that name wins; a plugin that fails to load is reported, not fatal to the others.
 """
 
 from __future__ import annotations

@@ -1,17 +1,13 @@
 """The imitation plugin: joint targets and measured joints over time, and the post-processing.
 
-DESIGN.md §7, thesis Fig. 4.22. Per joint, against time from the first message: the per-frame
-joint targets as logged (``/robot/joint_targets``, dots), their moving average (window
-``window``, default 5, centred, shrinking at the ends), the equally spaced targets taken from
-the smoothed sequence (every ``spacing`` frames, default 5, and the last; large dots); the
-smoothing and the spacing are the main job's own steps (`robotlib.pipeline.smooth`,
-`robotlib.pipeline.targets`), and the
-joints the robot reached (``/robot/joint_state``, line). The smoothing and spacing are
-recomputed here from the logged targets so that the steps can be seen. When the log carries the
-controller's plan instead (all targets logged at one instant, already post-processed, as
-``robotlib imitate`` writes them), the targets are shown as they are, spread evenly over the
-execution that follows (their times are not logged). The text reports the RMS gap between the
-last measured joints and the last target.
+DESIGN.md §7, thesis Fig. 4.22. Per joint, against time: the per-frame joint targets as logged
+(``/robot/joint_targets``, dots), their moving average (option ``window``, default 5) and the
+equally spaced targets taken from it (every ``spacing`` frames, default 5, and the last; large
+dots), recomputed here with the main job's own steps (`robotlib.pipeline.smooth`,
+`robotlib.pipeline.targets`), and the joints reached (``/robot/joint_state``, line). A log
+that carries the controller's plan instead (all targets at one instant, as ``robotlib imitate``
+writes them) shows the targets as they are, spread over the execution that follows. The text
+gives the RMS gap between the last measured joints and the last target.
 """
 
 from __future__ import annotations
