@@ -44,7 +44,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--inputs", choices=("centre-area", "centre-area-orientation"),
                    default="centre-area", help="blob properties the networks see")
     p.add_argument("--smooth", type=_positive, default=1, metavar="FRAMES",
-                   help="centred moving average of the imitator's targets (1: none)")
+                   help="centred moving average of the imitator's targets, odd (1: none)")
     p.add_argument("--train-steps", type=_positive, default=400)
     p.add_argument("--test-steps", type=_positive, default=400)
     add_force(p)
