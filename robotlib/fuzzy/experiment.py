@@ -9,7 +9,7 @@
    `robotlib.pipeline.smooth.moving_average`) and plays them through a robot backend.
 3. Scoring: RMS against the actor's true joints mapped onto the imitator's ranges, as a
    fraction of each range; the angle between the two arms' segments as a diagnostic.
-The measured figures are in the README ("The fuzzy imitation").
+Measured figures: the README, "The fuzzy imitation: measured figures".
 """
 
 from __future__ import annotations
