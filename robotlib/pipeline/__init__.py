@@ -3,10 +3,8 @@
 | step | what | module |
 |---|---|---|
 | 1 | the robot's camera frames (or a log's) | `frame` |
-| 2 | colour table -> class image | `classify` |
-| 3 | class image -> blobs | `blobs` |
-| 4 | blobs -> markers (and `MarkerFinder`: steps 2-4 in one compiled pass) | `markers` |
-| 5 | markers -> stick figure (sources: perspective, thesis, oracle) | `stick_figure` |
+| 2-4 | frame -> class image -> blobs -> markers, one compiled pass (`MarkerFinder`) | `markers` |
+| 5 | markers -> stick figure (`SOURCES`: perspective, thesis, oracle) | `stick_figure` |
 | 6 | stick figure -> joints (nets, closed form) | `inverse` |
 | 7 | moving average | `smooth` |
 | 8 | equally spaced targets | `targets` |
