@@ -243,6 +243,7 @@ ONE_OF_EACH: dict[str, str] = {
     "resample_by_arc_length": "robotlib/arc_length.py",
     "cumulative_arc_length": "robotlib/arc_length.py",
     "hand_path": "robotlib/gesture/read.py",
+    "moving_average": "robotlib/pipeline/smooth.py",
 }
 
 
@@ -447,3 +448,37 @@ def test_the_vision_checks_find_made_up_offenders():
     assert sorted(vision_imports_for_the_base(user, vision_modules, base)) == [
         "1: from vision.errors import BadInput", "2: import vision.outputs",
         "3: from vision.frame import BadInput"]
+
+
+#: Names that bypass the one vision chain (`robotlib.pipeline.markers.MarkerFinder`) or the one
+#: moving average (`ONE_OF_EACH`); OpenCV's components are the tests' oracle and the
+#: benchmark's baseline.
+SIDE_PATHS = ("find_blobs", "component_blobs", "connectedComponents",
+              "connectedComponentsWithStats", "uniform_filter1d")
+
+
+def side_paths(text: str, rel: str) -> list[str]:
+    """A file's uses of a side path (imported or as an attribute), ``rel`` its path."""
+    found = []
+    for node in ast.walk(ast.parse(text, filename=rel)):
+        names = [a.name for a in node.names] if isinstance(node, ast.ImportFrom) else \
+            [node.attr] if isinstance(node, ast.Attribute) else []
+        found += [f"{rel}:{node.lineno} uses {n}" for n in names if n in SIDE_PATHS]
+    return found
+
+
+def test_one_moving_average_and_one_vision_chain():
+    rels = [p.relative_to(ROOT).as_posix() for pkg in ("robotlib", "station")
+            for p in sources(pkg)]
+    bad = [f for rel in rels if not rel.startswith("robotlib/bench/")
+           for f in side_paths((ROOT / rel).read_text(), rel)]
+    assert not bad, bad
+
+
+def test_the_side_path_check_finds_one():
+    probe = ("from scipy.ndimage import uniform_filter1d\nimport cv2\n"
+             "n = cv2.connectedComponents\ndef moving_average(x):\n    return x\n")
+    assert {f.split(" ", 1)[1] for f in side_paths(probe, "robotlib/fuzzy/x.py")} == {
+        "uses uniform_filter1d", "uses connectedComponents"}
+    assert second_definitions({"robotlib/fuzzy/x.py": probe}, ONE_OF_EACH) == [
+        "robotlib/fuzzy/x.py:4 moving_average (the one is in robotlib/pipeline/smooth.py)"]

@@ -40,18 +40,12 @@ MAX_MODULE_DOCSTRING_LINES = 12
 #: fuzzy and plugin modules, the evaluation's labels and summary, the station's demo): this
 #: list is emptied when their work is merged.
 PENDING_DOCSTRINGS = {
-    "robotlib/evaluate/summary.py",
-    "robotlib/fuzzy/experiment.py", "robotlib/fuzzy/learning.py",
-    "robotlib/fuzzy/membership.py", "robotlib/fuzzy/perception.py", "robotlib/fuzzy/scenes.py",
-    "robotlib/fuzzy/series.py",
-    "robotlib/gesture/__init__.py", "robotlib/gesture/evaluate.py",
-    "robotlib/gesture/models.py", "robotlib/gesture/pieces.py", "robotlib/gesture/plane.py",
-    "robotlib/gesture/reach.py", "robotlib/gesture/read.py", "robotlib/gesture/segment.py",
-    "robotlib/pipeline/live.py", "robotlib/pipeline/markers.py",
-    "robotlib/pipeline/metrics.py", "robotlib/pipeline/pen_plan.py",
-    "robotlib/pipeline/pen_reach.py", "robotlib/pipeline/stick_figure.py",
-    "station/demo.py",
-    "station/plugins/__init__.py", "station/plugins/imitation.py",
+    "robotlib/evaluate/summary.py", "robotlib/fuzzy/learning.py", "robotlib/fuzzy/membership.py",
+    "robotlib/fuzzy/scenes.py", "robotlib/fuzzy/series.py", "robotlib/gesture/__init__.py",
+    "robotlib/gesture/evaluate.py", "robotlib/gesture/models.py", "robotlib/gesture/pieces.py",
+    "robotlib/gesture/plane.py", "robotlib/gesture/reach.py", "robotlib/gesture/read.py",
+    "robotlib/gesture/segment.py", "robotlib/pipeline/live.py", "robotlib/pipeline/metrics.py",
+    "robotlib/pipeline/pen_plan.py", "robotlib/pipeline/pen_reach.py",
 }
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from blob_oracle import blobs
 
 from robotlib.common.errors import BadInput
-from robotlib.pipeline.blobs import blobs
 from robotlib.pipeline.markers import MarkerRules, markers
 from vision import (
     Camera,

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from blob_oracle import blobs as find_blobs
 
 from robotlib.common.errors import BadInput
-from robotlib.pipeline.blobs import blobs as find_blobs
 from robotlib.pipeline.markers import MarkerRules, markers
 from vision import DEFAULT_CLASSES, Blob, Marker, Markers, find_markers
 from vision.markers import marker_colour_index
