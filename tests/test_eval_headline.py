@@ -30,6 +30,27 @@ def test_the_headline_names_failed_and_inkless_cells(tmp_path):
                         "shape error median 0.500 p90 2.000 over 3")
 
 
+def test_the_headline_gives_each_subject_and_the_worst(tmp_path):
+    rec = {"judged": 2, "correct": 1, "per_action": {"a1": {"judged": 2, "correct": 1}}}
+    shape = {"n": 2, "median": 0.25, "p90": 0.5}
+    subj = {"subjects": ["s3"], "per_subject": {"s3": {
+        "cells": 2, "failed": 1, "recognition": {"demo": rec, "robot": rec},
+        "robot_of_recognised": {"judged": 1, "correct": 1}, "shape_error": shape}},
+        "worst": {"demo_accuracy": {"subject": "s3", "value": 0.5},
+                  "shape_error_p90": {"subject": "s3", "value": 0.5}}}
+    summary = {"cells": 2, "ok": 1, "failed": 1, "no_ink": 0, "groups": [
+        {"level": "path", "perception": "perspective", "cells": 2, "failed": 1, "no_ink": 0,
+         "recognition": {"demo": rec}, "metrics": {"drawing_shape_error": shape},
+         "subjects": subj}]}
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    proc = run(str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[3] == ("  s3: cells 2 (failed 1); demo 1/2 (a1 1/2); robot 1/2; ink of "
+                        "recognised 1/1; shape error median 0.250 p90 0.500")
+    assert lines[4] == "  worst subject: demo_accuracy s3 0.500, shape_error_p90 s3 0.500"
+
+
 def test_a_folder_without_a_summary_is_exit_2_and_one_line(tmp_path):
     proc = run(str(tmp_path))
     assert proc.returncode == 2

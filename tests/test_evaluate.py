@@ -158,21 +158,76 @@ def test_motion_globs_in_natural_order(tmp_path):
 def test_labels_from_utd_names_and_a_csv(tmp_path):
     labels = Labels()
     a9 = labels.of_motion("/data/a9_s2_t3.trc")
-    assert a9 is not None and a9.action == "a9" and a9.figure == Figure("circle", "cw")
+    assert a9 is not None and a9.subject == "s2" and a9.action == "a9"
+    assert a9.figure == Figure("circle", "cw")
     assert a9.drawing_class == "circle"
     assert labels.of_motion("walk.bvh") is None
     csv = tmp_path / "labels.csv"
-    csv.write_text("motion,action,figure\nwalk.bvh,my-swipe,line left\na9_s2_t3,a10,\n"
-                   f"{tmp_path / 'x' / '..' / 'clip.trc'},a2,\n")
+    csv.write_text("motion,action,figure,subject\nwalk.bvh,my-swipe,line left,anna\n"
+                   f"a9_s2_t3,a10,,\n{tmp_path / 'x' / '..' / 'clip.trc'},a2,,\n")
     labels = Labels.read(csv)
     assert labels.of_motion(tmp_path / "clip.trc").figure == Figure("line", "right")
     assert labels.of_motion("/x/walk.bvh").figure == Figure("line", "left")
     assert labels.of_motion("/data/a9_s2_t3.trc").action == "a10"  # the CSV wins
+    # the CSV's subject, else the UTD-style name's
+    assert labels.of_motion("/x/walk.bvh").subject == "anna"
+    assert labels.of_motion("/data/a9_s2_t3.trc").subject == "s2"
+    assert labels.of_motion(tmp_path / "clip.trc").subject is None
     (tmp_path / "bad.csv").write_text("file,label\nx,y\n")
     with pytest.raises(BadInput, match="motion and action"):
         Labels.read(tmp_path / "bad.csv")
     with pytest.raises(BadInput, match="--labels"):
         Labels.read(tmp_path / "absent.csv")
+
+
+def test_summary_has_every_headline_per_subject_and_the_worst_beside_the_mean(tmp_path):
+    """Two subjects' a1 clips: s1 three right (inks read right, shape errors 0.1 0.2 0.3), s2
+    one right (its ink read wrong), one read wrong and one that failed (the worst shape
+    error, 2.0)."""
+    def r(subject, k, demo_ok, robot_ok, err, status="ok"):
+        return {"level": "figure", "perception": "perspective", "robot": "nao",
+                "inverse": "nets", "backend": "pybullet", "status": status, "tries": 1,
+                "subject": subject, "action": "a1", "demo": f"/d/a1_{subject}_t{k}.trc",
+                "expected_figure": "line left", "expected_class": "hline",
+                "recognised_demo": "line left" if demo_ok else "cross", "correct_demo": demo_ok,
+                "recognised_robot": "line left" if robot_ok else "line up",
+                "correct_robot": robot_ok, "robot_ink": True, "drawing_shape_error": err}
+    rows = [r("s1", 1, True, True, 0.1), r("s1", 2, True, True, 0.2),
+            r("s1", 3, True, True, 0.3), r("s2", 1, True, False, 0.4),
+            r("s2", 2, False, False, 0.5), r("s2", 3, None, None, None, status="error")]
+    g = summ.summarise(rows)["groups"][0]
+    subj = g["subjects"]
+    assert subj["subjects"] == ["s1", "s2"]
+    s1, s2 = subj["per_subject"]["s1"], subj["per_subject"]["s2"]
+    assert (s1["recognition"]["demo"]["correct"], s1["recognition"]["demo"]["judged"]) == (3, 3)
+    assert (s2["recognition"]["demo"]["correct"], s2["recognition"]["demo"]["judged"]) == (1, 3)
+    assert s2["failed"] == 1 and s2["recognition"]["demo"]["per_action"]["a1"]["correct"] == 1
+    assert s2["robot_of_recognised"] == {"judged": 1, "correct": 0, "accuracy": 0.0}
+    assert s1["shape_error"]["median"] == pytest.approx(0.2, abs=1e-12)
+    assert s2["shape_error"]["median"] == pytest.approx(0.5, abs=1e-12)  # 0.4, 0.5, 2.0
+    assert subj["mean"]["demo_accuracy"] == pytest.approx((1 + 1 / 3) / 2, abs=1e-12)
+    assert subj["worst"]["demo_accuracy"] == pytest.approx({"subject": "s2", "value": 1 / 3})
+    assert subj["worst"]["shape_error_p90"]["subject"] == "s2"
+    assert subj["worst"]["shape_error_p90"]["value"] == pytest.approx(2.0 - 0.2 * 1.5,
+                                                                      abs=1e-12)
+    # the group's own figure, over both subjects: 4 recognised, 3 of their inks read right
+    assert g["robot_of_recognised"] == {"judged": 4, "correct": 3, "accuracy": 0.75}
+    text = summ.subject_table(summ.summarise(rows))
+    assert "s2" in text and "1/3" in text and "worst: demo s2 33%" in text
+    from robotlib.evaluate.plots import plot_subjects
+    assert plot_subjects(tmp_path / "subjects.png", summ.summarise(rows))
+    assert (tmp_path / "subjects.png").stat().st_size > 0
+    assert not plot_subjects(tmp_path / "one.png", summ.summarise(rows[:3]))  # s1 alone
+    # without a subject there is no table
+    bare = [{k: v for k, v in x.items() if k != "subject"} for x in rows]
+    assert summ.summarise(bare)["groups"][0]["subjects"] is None
+
+
+def test_the_row_names_the_subject_of_a_utd_clip():
+    cell = Cell("motion", "/d/a9_s3_t2.trc", "figure", "perspective", "nao", "nets",
+                "pybullet", 0)
+    out = row(cell, {"status": "ok"}, None, Labels().of_motion(cell.demo))
+    assert out["subject"] == "s3" and out["action"] == "a9"
 
 
 def test_recognised_reads_figures_where_present_else_classes():

@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     from robotlib.evaluate.grid import Grid
     from robotlib.evaluate.labels import Labels
     from robotlib.evaluate.runner import evaluate
-    from robotlib.evaluate.summary import recognition_table, table
+    from robotlib.evaluate.summary import recognition_table, subject_table, table
 
     grid = Grid.build(motions=args.motions, figures=args.figures, level=args.level,
                       perception=args.perception, robot=args.robot, inverse=args.inverse,
@@ -117,6 +117,9 @@ def run(args: argparse.Namespace) -> int:
     recognised = recognition_table(res.summary)
     if recognised:
         print(recognised)
+    subjects = subject_table(res.summary)
+    if subjects:
+        print(subjects)
     rate = f", {res.ran / res.run_seconds * 60:.1f} cells/min" if res.run_seconds else ""
     retried = f", {res.retried} retried after a worker died" if res.retried else ""
     inkless = res.summary.get("no_ink", 0)

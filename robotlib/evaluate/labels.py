@@ -3,7 +3,9 @@ recognised (DESIGN.md §14, §16).
 
 - A recorded motion's action comes from a ``--labels`` CSV if it names the file, else from a
   UTD-MHAD-style file name ``a<action>_s<subject>_t<trial>`` (``a9_s1_t2.trc`` shows ``a9``); a
-  scripted figure is its own action (``circle``).
+  scripted figure is its own action (``circle``). Its subject (who demonstrated it, for the
+  per-subject figures) likewise: the CSV's optional ``subject`` column, else the name's
+  ``s<subject>``; a scripted figure has none.
 - The figure an action should give is data (``actions.toml``), in two vocabularies: the figure
   level's (`Figure`: ``kind`` and an optional ``direction``, such as ``circle cw``) and the
   older class of ``drawing.demo_class`` / ``drawing.robot_class`` (``hline``, ``vline``,
@@ -16,6 +18,8 @@ recognised (DESIGN.md §14, §16).
 'a10'
 >>> utd_action("walk.bvh") is None
 True
+>>> utd_subject("a10_s2_t4.trc"), utd_subject("walk.bvh")
+('s2', None)
 >>> Figure.parse("circle cw").matches(Figure("circle", "cw")), Figure("line").label
 (True, 'line')
 """
@@ -25,7 +29,7 @@ from __future__ import annotations
 import csv
 import re
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -35,7 +39,7 @@ from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
 
 ACTIONS_FILE = Path(__file__).with_name("actions.toml")
-UTD_NAME = re.compile(r"^(a\d+)_s\d+_t\d+$")
+UTD_NAME = re.compile(r"^(a\d+)_(s\d+)_t\d+$")
 SIDES = ("demo", "robot")  # the demonstrator's drawing and the robot's, as metrics.json names them
 
 
@@ -74,6 +78,7 @@ class Label:
     name: str | None = None
     figure: Figure | None = None
     drawing_class: str | None = None  # in the vocabulary of drawing.demo_class/robot_class
+    subject: str | None = None  # who demonstrated it, where known
 
     @property
     def expects(self) -> bool:
@@ -105,6 +110,12 @@ def utd_action(path: str | Path) -> str | None:
     return m.group(1) if m else None
 
 
+def utd_subject(path: str | Path) -> str | None:
+    """The subject of a UTD-MHAD-style file name (``s3``), or None."""
+    m = UTD_NAME.match(Path(path).stem)
+    return m.group(2) if m else None
+
+
 class Labels:
     """The actions of recorded motions: a labels CSV's rows, by file, over the file names."""
 
@@ -116,7 +127,8 @@ class Labels:
         """A CSV with a header: ``motion`` (a file's name, stem, or path from the current
         folder) and ``action``; optional
         ``figure`` (``kind`` or ``kind direction``) and ``class`` (hline, vline, circle, other),
-        which default to what ``actions.toml`` says of the action."""
+        which default to what ``actions.toml`` says of the action, and ``subject`` (who
+        demonstrated it; default the file's UTD-style name's)."""
         try:
             with Path(path).open(newline="") as f:
                 reader = csv.DictReader(f)
@@ -133,9 +145,10 @@ class Labels:
                     known = known_label(action)
                     figure = (row.get("figure") or "").strip()
                     drawing_class = (row.get("class") or "").strip()
+                    subject = (row.get("subject") or "").strip() or utd_subject(motion)
                     label = Label(action, known.name,
                                   Figure.parse(figure) if figure else known.figure,
-                                  drawing_class or known.drawing_class)
+                                  drawing_class or known.drawing_class, subject)
                     rows[motion] = label
                     if "/" in motion:  # a path, as --motions takes them (from here)
                         rows[str(Path(motion).expanduser().resolve())] = label
@@ -153,7 +166,7 @@ class Labels:
             if key in self.rows:
                 return self.rows[key]
         action = utd_action(p)
-        return known_label(action) if action else None
+        return replace(known_label(action), subject=utd_subject(p)) if action else None
 
 
 def of_cell(source: str, demo: str, labels: Labels) -> Label | None:

@@ -183,8 +183,49 @@ def plot_accuracy(path: Path, summary: Mapping[str, Any]) -> bool:
     return True
 
 
+def plot_subjects(path: Path, summary: Mapping[str, Any]) -> bool:
+    """Per subject (`summary.by_subject`), one bar per group: the figure recognised on each
+    side, and the shape error's median and p90. False (nothing written) when no group's cells
+    name more than one subject."""
+    from matplotlib.figure import Figure
+
+    groups = [g for g in summary["groups"] if g.get("subjects")
+              and len(g["subjects"]["subjects"]) > 1]
+    if not groups:
+        return False
+    subjects: list[str] = []
+    for g in groups:
+        subjects += [s for s in g["subjects"]["subjects"] if s not in subjects]
+    dims = _varying(summary["groups"])
+    panels = [("demo_accuracy", f"figure recognised on {SIDE_TITLE['demo']} (%)"),
+              ("robot_accuracy", f"figure recognised on {SIDE_TITLE['robot']} (%)"),
+              ("shape_error_median", "shape error, median"),
+              ("shape_error_p90", "shape error, p90")]
+    fig = Figure(figsize=(max(9.0, 0.7 * len(subjects) * len(groups) + 3.0), 10.0))
+    axes = fig.subplots(len(panels), 1, sharex=True)
+    width = 0.8 / len(groups)
+    x = np.arange(len(subjects))
+    for ax, (name, title) in zip(axes, panels, strict=True):
+        pct = name.endswith("accuracy")
+        for k, g in enumerate(groups):
+            per = g["subjects"]["per_subject"]
+            ys = [per[s]["figures"][name] if s in per else None for s in subjects]
+            vals = np.array([np.nan if y is None else (100 * y if pct else y) for y in ys])
+            ax.bar(x - 0.4 + width * (k + 0.5), np.nan_to_num(vals, nan=0.0), width,
+                   label=_group_label(g, dims).replace("\n", ", "))
+        ax.set_title(title, fontsize=10)
+        ax.grid(alpha=0.3, axis="y")
+        if pct:
+            ax.set_ylim(0, 105)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    axes[-1].set_xticks(x, subjects, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    return True
+
+
 #: The pictures `plot_all` may write.
-PLOTS = ("errors.png", "confusion.png", "accuracy.png")
+PLOTS = ("errors.png", "confusion.png", "accuracy.png", "subjects.png")
 
 
 def plot_all(out: Path, rows: Sequence[Mapping[str, Any]], summary: Mapping[str, Any]
@@ -198,4 +239,6 @@ def plot_all(out: Path, rows: Sequence[Mapping[str, Any]], summary: Mapping[str,
         written.append("confusion.png")
     if plot_accuracy(out / "accuracy.png", summary):
         written.append("accuracy.png")
+    if plot_subjects(out / "subjects.png", summary):
+        written.append("subjects.png")
     return written

@@ -13,7 +13,8 @@ The columns of ``results.csv`` (`COLUMNS`), in order:
   ``noise_sigma``, ``fps`` (the camera rate it ran at: its ``--fps``, or the scene's),
   ``phase`` (where a recording's first frame fell, of a frame: ``--phases``),
   ``motion_frame`` (a recording's arm frame: ``--motion-frame``, body or world);
-- its label: ``action``, ``expected_figure``, ``expected_class`` (empty when unknown);
+- its label: ``subject`` (who demonstrated it, where known), ``action``, ``expected_figure``,
+  ``expected_class`` (empty when unknown);
 - how it went: ``status`` (ok, bad-input, error), ``tries`` (how many times a worker started
   it: more than 1 when a worker died under it), ``error`` (one line);
 - the headline metrics (`METRICS`: name, its path in metrics.json), then what was recognised
@@ -47,7 +48,7 @@ RESULTS = "results.csv"
 
 PARAMETERS = ("cell", "source", "demo", "level", "perception", "robot", "inverse", "backend",
               "seed", "noise_sigma", "fps", "phase", "motion_frame")
-LABELS = ("action", "expected_figure", "expected_class")
+LABELS = ("subject", "action", "expected_figure", "expected_class")
 STATUS = ("status", "tries", "error")
 #: Headline metrics: column -> path in metrics.json (DESIGN.md §8).
 METRICS: dict[str, tuple[str, ...]] = {
@@ -115,7 +116,7 @@ def row(cell: Cell, record: Mapping[str, Any], metrics: Mapping[str, Any] | None
                backend=cell.backend, seed=cell.seed, noise_sigma=cell.noise_sigma,
                fps=cell.camera_fps, phase=cell.phase, motion_frame=cell.frame)
     if label is not None:
-        out.update(action=label.action,
+        out.update(subject=label.subject, action=label.action,
                    expected_figure=label.figure.label if label.figure else None,
                    expected_class=label.drawing_class)
     out.update(status=record.get("status"), tries=record.get("tries"),

@@ -9,6 +9,12 @@ each side (``demo``: the demonstrator's drawing, ``robot``: the robot's): accura
 per action, and the confusion table (actions x recognised figures, counts, every labelled
 cell).
 
+Where cells name their subject (who demonstrated: `labels`), each group also has
+``subjects`` (`by_subject`): every headline figure per subject (cells, failed, no ink,
+recognition on each side overall and per action, the robot's ink read right of the demos
+recognised, the shape error's median and p90), the mean over the subjects, and the worst
+subject of each figure beside it: a method tuned on some people is judged on the next ones.
+
 Every headline is over all the cells of its group (`RULE`, which summary.json repeats):
 
 - recognition is over every cell whose label says what figure it should give; a cell that
@@ -209,6 +215,65 @@ def recognition(rows: Sequence[Mapping[str, Any]], side: str) -> dict[str, Any] 
             "confusion": {"actions": actions, "recognised": seen, "counts": counts.tolist()}}
 
 
+#: The headline figures of a subject (`by_subject`), each with whether more is better.
+SUBJECT_FIGURES: dict[str, bool] = {
+    "demo_accuracy": True, "robot_accuracy": True, "robot_of_recognised": True,
+    "shape_error_median": False, "shape_error_p90": False,
+}
+
+
+def robot_of_recognised(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """Of the cells whose demonstrator's drawing was recognised right, how many had the
+    robot's ink read as that figure (``judged``, ``correct``, ``accuracy``)."""
+    right = [r for r in rows if outcome(r, "demo")[1]]
+    n = sum(bool(outcome(r, "robot")[1]) for r in right)
+    return {"judged": len(right), "correct": n, "accuracy": n / len(right) if right else None}
+
+
+def _subject_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    rec = {side: recognition(rows, side) for side in SIDES}
+    shape = metric_stats(rows, "drawing_shape_error")
+    ink = robot_of_recognised(rows)
+    out: dict[str, Any] = {
+        "cells": len(rows), "failed": sum(not _ok(r) for r in rows),
+        "no_ink": sum(no_ink(r) for r in rows),
+        "recognition": {side: None if r is None else {
+            "judged": r["judged"], "correct": r["correct"], "accuracy": r["accuracy"],
+            "per_action": {a: {k: v[k] for k in ("judged", "correct", "accuracy")}
+                           for a, v in r["per_action"].items()}}
+            for side, r in rec.items()},
+        "robot_of_recognised": ink, "shape_error": shape}
+    out["figures"] = {
+        "demo_accuracy": rec["demo"]["accuracy"] if rec["demo"] else None,
+        "robot_accuracy": rec["robot"]["accuracy"] if rec["robot"] else None,
+        "robot_of_recognised": ink["accuracy"],
+        "shape_error_median": shape["median"], "shape_error_p90": shape["p90"]}
+    return out
+
+
+def by_subject(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """A group's headline figures per subject (`SUBJECT_FIGURES`; None when no row names its
+    subject): ``per_subject`` (subject -> figures, as `RULE` counts them), ``mean`` (each
+    figure's mean over the subjects that have it) and ``worst`` (each figure's worst subject
+    and its value: the least accuracy, the largest shape error)."""
+    subjects = sorted({str(r["subject"]) for r in rows if r.get("subject")},
+                      key=_action_key)
+    if not subjects:
+        return None
+    per = {s: _subject_figures([r for r in rows if r.get("subject") == s]) for s in subjects}
+    mean: dict[str, float | None] = {}
+    worst: dict[str, dict[str, Any] | None] = {}
+    for name, higher in SUBJECT_FIGURES.items():
+        have = {s: v["figures"][name] for s, v in per.items() if v["figures"][name] is not None}
+        mean[name] = float(np.mean(list(have.values()))) if have else None
+        if not have:
+            worst[name] = None
+            continue
+        pick = min(have, key=have.__getitem__) if higher else max(have, key=have.__getitem__)
+        worst[name] = {"subject": pick, "value": have[pick]}
+    return {"subjects": subjects, "per_subject": per, "mean": mean, "worst": worst}
+
+
 def group_key(r: Mapping[str, Any]) -> tuple[str, ...]:
     return tuple(str(r.get(d)) for d in DIMENSIONS)
 
@@ -233,6 +298,8 @@ def summarise(rows: Sequence[Mapping[str, Any]], total_cells: int | None = None
             "tries": sum(int(str(r.get("tries") or 0)) for r in rs),
             "metrics": {m: metric_stats(rs, m) for m in SUMMARISED},
             "recognition": {side: recognition(rs, side) for side in SIDES},
+            "robot_of_recognised": robot_of_recognised(rs),
+            "subjects": by_subject(rs),
         })
     n_ok = sum(g["ok"] for g in out_groups)
     return {"cells": len(rows) if total_cells is None else total_cells, "finished": len(rows),
@@ -319,4 +386,53 @@ def recognition_table(summary: Mapping[str, Any]) -> str:
                   f"{r['correct']}/{r['judged']} = {100 * r['accuracy']:.0f}%{_lost(r)}"
                   for r in (demo, robot)]
         lines.append(f"  {'all':<8} {'':<12} {totals[0]} / {totals[1]}")
+    return "\n".join(lines)
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.0f}%"
+
+
+def _count(rec: Mapping[str, Any] | None) -> str:
+    return "-" if rec is None or not rec["judged"] else f"{rec['correct']}/{rec['judged']}"
+
+
+def subject_lines(g: Mapping[str, Any]) -> list[str]:
+    """A group's per-subject table (`by_subject`), one line a subject, then the mean and the
+    worst subject of each figure (empty when its cells name no subject)."""
+    subj = g.get("subjects")
+    if not subj:
+        return []
+    lines = [f"  {'subject':<8} {'cells':>5} {'failed':>6} {'recognised demo':>15} "
+             f"{'robot':>7} {'ink of recognised':>17} {'shape med/p90':>13}"]
+    for name, v in subj["per_subject"].items():
+        rec, shape = v["recognition"], v["shape_error"]
+        lines.append(f"  {name:<8} {v['cells']:>5} {v['failed']:>6} {_count(rec['demo']):>15} "
+                     f"{_count(rec['robot']):>7} {_count(v['robot_of_recognised']):>17} "
+                     f"{_f(shape['median'], 3) + '/' + _f(shape['p90'], 3):>13}")
+    mean, worst = subj["mean"], subj["worst"]
+
+    def w(name: str, pct: bool) -> str:
+        x = worst[name]
+        return "-" if x is None else f"{x['subject']} " + (
+            _pct(x["value"]) if pct else _f(x["value"], 3))
+
+    lines.append(f"  {'mean':<8} {'':>5} {'':>6} {_pct(mean['demo_accuracy']):>15} "
+                 f"{_pct(mean['robot_accuracy']):>7} {_pct(mean['robot_of_recognised']):>17} "
+                 f"{_f(mean['shape_error_median'], 3) + '/' + _f(mean['shape_error_p90'], 3):>13}")
+    lines.append(f"  worst: demo {w('demo_accuracy', True)}, robot {w('robot_accuracy', True)},"
+                 f" ink of recognised {w('robot_of_recognised', True)}, shape median "
+                 f"{w('shape_error_median', False)}, p90 {w('shape_error_p90', False)}")
+    return lines
+
+
+def subject_table(summary: Mapping[str, Any]) -> str:
+    """The per-subject table of each group whose cells name their subject (empty if none)."""
+    dims = [d for d in DIMENSIONS if len({g[d] for g in summary["groups"]}) > 1] or [
+        "level", "perception"]
+    lines = []
+    for g in summary["groups"]:
+        mine = subject_lines(g)
+        if mine:
+            lines += ["per subject, " + ", ".join(str(g[d]) for d in dims), *mine]
     return "\n".join(lines)
