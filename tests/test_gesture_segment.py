@@ -261,11 +261,12 @@ def test_swing_radius_is_the_hands_distance_where_it_draws():
 @needs_utd
 def test_a_swipe_s_ends_that_swing_back_stay_in_the_cross():
     # a8_s1_t1 in the world frame: the second stroke swings back at its ends; judged flat,
-    # they went to the retreat and the X was read as `other`
+    # they went to the retreat and the X was read as `other` (since the search moved to the
+    # plane fitted to the cross it finds, the flat reading is a cross too)
     motion = load_motion(UTD / "a8_s1_t1.trc", fps=15.0, frame="world", segments_m=(0.30, 0.27))
     path = hand_path(motion, 0.30, 0.27)
-    assert read_gesture(path, in_air=True).figure.kind == "cross"
-    assert read_gesture(path).figure.kind == "other"  # as if drawn flat on a board
+    reading = read_gesture(path, in_air=True)
+    assert reading.figure.kind == "cross" and len(reading.part.strokes) == 2
 
 
 @needs_utd

@@ -70,6 +70,12 @@ CROSS_MIN_ANGLE_DEG = 30.0  # and not nearly parallel
 # lengths from its start; a triangle whose last side overshoots its first corner, about 0.3.
 # Polygons must be closed, crosses open.
 CLOSURE_FRACTION = 0.4
+# A polygon's corner turns by about a k-th of a turn (a square's by 90 degrees, a triangle's by
+# 120): a corner that turns by less than half of that is a side drawn bent (a triangle whose
+# side sags in the middle is no square), so every corner must turn by at least this fraction of
+# the regular polygon's turn. Chosen from the geometry alone; a11_s3_t3 (a triangle with a bent
+# side, read as a square) is the case it settles.
+MIN_CORNER_TURN_FRACTION = 0.5
 # A wave is a stroke that goes back and forth along one line at least three times, each sweep
 # covering at least a third of the wave's width.
 WAVE_MIN_SWEEPS = 3
@@ -285,9 +291,13 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     Corners are the intersections of consecutive sides' lines (the last side meets the first);
     with ``merge_ends`` the first and last pieces are one side (drawing started mid-side). Each
     point is charged its distance to its own side (a side may overshoot its corners by one
-    tolerance); each side not covered by its points, beyond one tolerance at each end (a rounded
-    corner), costs its length. Returns (cost, corners (K, 2) in the order drawn) or None for a
-    polygon that is not convex, or a path that is not closed (`CLOSURE_FRACTION`).
+    tolerance, and at the corner where the drawing closes, the first side may start and the last
+    end as far beyond it as the closure allows, `CLOSURE_FRACTION` of the longest side: a hand
+    draws through the corner it closes on, and the closure rule already grants that the path may
+    end that far from its start); each side not covered by its points, beyond one tolerance
+    at each end (a rounded corner), costs its length. Returns (cost, corners (K, 2) in the
+    order drawn) or None for a polygon that is not convex, has a corner that hardly turns
+    (`MIN_CORNER_TURN_FRACTION`), or a path that is not closed (`CLOSURE_FRACTION`).
     """
     m, q = ctx.measure, ctx.measure.q
     w = np.concatenate([[0.0], m.step2]) + 1e-9
@@ -305,12 +315,17 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     v = np.array(corners)
     sides = np.roll(v, -1, axis=0) - v
     gap = float(np.linalg.norm(q[breaks[-1]] - q[breaks[0]]))
-    if gap >= CLOSURE_FRACTION * float(np.max(np.linalg.norm(sides, axis=1))):
+    closing = CLOSURE_FRACTION * float(np.max(np.linalg.norm(sides, axis=1)))
+    if gap >= closing:
         return None  # an open path is no polygon
     nxt = np.roll(sides, -1, axis=0)
     turn = sides[:, 0] * nxt[:, 1] - sides[:, 1] * nxt[:, 0]
     if not (np.all(turn > 0) or np.all(turn < 0)):
         return None
+    lengths = np.linalg.norm(sides, axis=1) * np.linalg.norm(nxt, axis=1)
+    cos_turn = np.sum(sides * nxt, axis=1) / np.maximum(lengths, 1e-18)
+    if np.any(cos_turn > np.cos(MIN_CORNER_TURN_FRACTION * 2 * np.pi / k)):
+        return None  # a corner that hardly turns is a bent side: a polygon of fewer corners
     first, last = breaks[0], breaks[-1]
     resid = np.full(last - first + 1, np.inf)
     uncovered, perimeter, travel = 0.0, 0.0, 0.0
@@ -322,7 +337,13 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
         cover = float(np.clip(t.max(), 0, 1) - np.clip(t.min(), 0, 1))
         uncovered += max(length * (1.0 - cover) - 2 * m.tau, 0.0)
         slack = m.tau / max(length, 1e-9)
-        near = a + np.clip(t, -slack, 1 + slack)[:, None] * (b - a)
+        lo, hi = -slack, 1 + slack
+        if not merge_ends:  # the closing corner is drawn through (`CLOSURE_FRACTION`)
+            if i == 0:
+                lo = -max(slack, closing / max(length, 1e-9))
+            if i == k - 1:
+                hi = 1 + max(slack, closing / max(length, 1e-9))
+        near = a + np.clip(t, lo, hi)[:, None] * (b - a)
         resid[g - first] = np.minimum(resid[g - first], np.linalg.norm(q[g] - near, axis=1))
         travel += float(np.sum(np.abs(np.diff(t)))) * length
     rho = m.rho(resid, slice(first, last + 1))

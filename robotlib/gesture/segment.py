@@ -27,7 +27,8 @@ The hand at rest, hanging or held out to the side as at registration, is in the 
 The search is measured in the demonstrator's frontal plane at the drawing's depth (the robot's
 view from behind); `fit_plane` then fits the actual drawing plane to the part found. The
 tolerance follows the figure's size, so the search is repeated with the tolerance of the part
-it found until the part stops changing. Long paths are searched at a reduced rate and the two
+it found, and for a figure that spans a plane (`PLANE_KINDS`) in the plane fitted to that
+part, until the part stops changing. Long paths are searched at a reduced rate and the two
 boundaries are then refined at the full rate.
 """
 
@@ -40,7 +41,7 @@ from robotlib.common.errors import BadInput
 from robotlib.gesture import models
 from robotlib.gesture.models import Hypothesis
 from robotlib.gesture.pieces import PathMeasure, piece_tables
-from robotlib.gesture.plane import DrawingPlane, frontal_plane
+from robotlib.gesture.plane import DrawingPlane, fit_plane, frontal_plane
 from robotlib.gesture.reach import reach_cost, sphere_arc_length
 from robotlib.gesture.records import DrawingPart
 
@@ -54,6 +55,14 @@ SEARCH_PASSES = 3  # tolerance <- size of the part found, until the part stops c
 # power law the speed changes by about two between a figure's straight and curved parts).
 PAUSE_SPEED_FRACTION = 0.25
 REACH_SPEED_FACTOR = 3.0
+# The figures that span a plane of their own. The first pass searches the frontal plane at the
+# drawing's depth; a person draws on a plane turned with the torso or bent towards the body
+# where the arm crosses it (subject s4's triangles: their left corner 10-17 cm nearer the body
+# than their right side), so the later passes search the plane fitted to the part found
+# (`fit_plane`, with its frontal prior), as the tolerance follows its size. A stroke or a wave
+# leaves the tilt about its own line undefined (`plane.LINE_SPREAD_RATIO`): its search stays
+# frontal.
+PLANE_KINDS = ("circle", "triangle", "square", "cross")
 
 
 
@@ -247,6 +256,8 @@ def search_drawing(path_m: ArrayLike, in_air: bool = False) -> tuple[DrawingPart
     h = _best(points, arc, plane, size, jitter, swing)
     for _ in range(SEARCH_PASSES - 1):
         seen.add((h.first, h.last))
+        if h.kind in PLANE_KINDS:  # the figure spans its own plane: search in it
+            plane = fit_plane(points[h.first:h.last + 1], weights[h.first:h.last + 1])
         size = _extent(plane.project(points[h.first:h.last + 1]))
         h2 = _best(points, arc, plane, size, jitter, swing)
         if (h2.first, h2.last) in seen:
