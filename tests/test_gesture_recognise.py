@@ -165,3 +165,62 @@ def test_bad_strokes_and_kinds():
         recognise_strokes([[[0, 0], [1, 1]], [1, 2, 3]])
     with pytest.raises(BadInput, match="unknown kinds"):
         recognise_path(figure_path(FigureSpec("circle")), kinds=("spiral",))
+
+
+def _polygon_context(points, tau=0.02):
+    from robotlib.gesture import models
+    from robotlib.gesture.pieces import PathMeasure, piece_tables
+
+    q = np.asarray(points, dtype=float)
+    m = PathMeasure(q, np.zeros(len(q)), np.linalg.norm(np.diff(q, axis=0), axis=1), tau,
+                    2 * tau)
+    return models.make_context(m, piece_tables(m), np.zeros((len(q), len(q))))
+
+
+def _sides(*corners, per_side=8):
+    """A path along the corners in order, ``per_side`` steps a side (no repeated points)."""
+    c = np.asarray(corners, dtype=float)
+    return np.concatenate([np.linspace(c[i], c[i + 1], per_side, endpoint=False)
+                           for i in range(len(c) - 1)] + [c[-1:]])
+
+
+def test_a_corner_that_hardly_turns_is_a_bent_side_not_a_corner():
+    from robotlib.gesture.models import MIN_CORNER_TURN_FRACTION, polygon_cost
+
+    a, b, c = (0.0, 0.5), (-0.43, -0.25), (0.43, -0.25)
+    bend = (0.0, -0.25 - 0.08)  # the base sags by 8 cm at its middle: a turn of about 20 deg
+    turn = 2 * np.degrees(np.arctan2(0.08, 0.43))
+    assert turn < MIN_CORNER_TURN_FRACTION * 90.0  # under half a square's corner
+    path = _sides(a, b, bend, c, a)
+    ctx = _polygon_context(path)
+    assert polygon_cost(ctx, [0, 8, 16, 24, 32], False) is None  # four sides: no square
+    assert polygon_cost(ctx, [0, 8, 24, 32], False) is not None  # three: a triangle
+    # a real square's corners turn by 90 degrees and stand
+    square = _sides((0, 0), (0.4, 0), (0.4, 0.4), (0, 0.4), (0, 0))
+    assert polygon_cost(_polygon_context(square), [0, 8, 16, 24, 32], False) is not None
+
+
+def test_the_closing_corner_may_be_drawn_through_as_far_as_the_closure_allows():
+    from robotlib.gesture.models import CLOSURE_FRACTION, polygon_cost
+
+    a, b, c = np.array([0.0, 0.5]), np.array([-0.43, -0.25]), np.array([0.43, -0.25])
+    longest = float(np.linalg.norm(c - b))
+    # the first side starts, and the last ends, 0.1 of the longest side beyond the corner a
+    over = 0.1 * longest
+    start = a + over * (a - b) / np.linalg.norm(a - b)
+    end = a + over * (a - c) / np.linalg.norm(a - c)
+    assert np.linalg.norm(end - start) < CLOSURE_FRACTION * longest  # closed, by the rule
+    exact = polygon_cost(_polygon_context(_sides(a, b, c, a)), [0, 8, 16, 24], False)
+    drawn = polygon_cost(_polygon_context(_sides(start, b, c, end)), [0, 8, 16, 24], False)
+    assert exact is not None and drawn is not None
+    # the tails are no residual: only their travel beyond the perimeter's own slack (one
+    # tolerance at each end of each side, 6 x 0.02 m) is charged
+    assert exact[0] == pytest.approx(0.0, abs=1e-9)
+    assert drawn[0] == pytest.approx(2 * over - 6 * 0.02, abs=1e-6)
+    np.testing.assert_allclose(drawn[1], exact[1], atol=1e-6)  # the same corners
+    # drawn through further than the closure allows, the path is open: no polygon
+    far = 0.5 * longest
+    start = a + far * (a - b) / np.linalg.norm(a - b)
+    end = a + far * (a - c) / np.linalg.norm(a - c)
+    assert polygon_cost(_polygon_context(_sides(start, b, c, end)), [0, 8, 16, 24],
+                        False) is None

@@ -285,3 +285,14 @@ def test_a_swipe_starts_and_ends_where_its_near_splits_put_it():
     at = [np.interp(t, np.arange(len(path)), path[:, c]) for t in (first, last) for c in range(3)]
     ends = r.plane.project(np.reshape(at, (2, 3)))
     np.testing.assert_allclose(r.path_uv_m[[0, -1]], ends, atol=1e-9)
+
+
+@needs_utd
+@pytest.mark.parametrize("clip", ["a11_s4_t2", "a11_s3_t3"])
+def test_triangles_of_a_turned_plane_and_a_bent_side_are_triangles(clip):
+    # a11_s4_t2's left corner lies 10-17 cm nearer the body than its right side (searched in
+    # the frontal plane it was a cross); a11_s3_t3's base is bent (it was a square)
+    motion = load_motion(UTD / f"{clip}.trc", fps=15.0, frame="world",
+                         segments_m=(0.30, 0.27))
+    figure = read_gesture(hand_path(motion, 0.30, 0.27), in_air=True).figure
+    assert (figure.kind, figure.corners) == ("triangle", 3)
