@@ -2,20 +2,21 @@
 recognised (DESIGN.md §14, §16).
 
 A motion's action is its ``--labels`` CSV row, else its UTD-MHAD-style name (``a9_s1_t2.trc``
-shows ``a9``); a scripted figure is its own action. What an action should give is the table of
+shows ``a9``), and its subject likewise (the CSV's ``subject`` column, else the name's ``s1``);
+a scripted figure is its own action, with no subject. What an action should give is the table of
 actions (`robotlib.gesture.actions`), as a `FigureName` and as a drawing class (hline, vline,
 circle, other). `Recognised.of` reads a run's metrics.json ``drawing`` section (the figures
 where present, else the classes) and judges it in the same vocabulary.
 
->>> utd_action("a10_s2_t4.trc"), utd_action("walk.bvh") is None
-('a10', True)
+>>> utd_action("a10_s2_t4.trc"), utd_subject("a10_s2_t4.trc"), utd_action("walk.bvh") is None
+('a10', 's2', True)
 """
 
 from __future__ import annotations
 
 import csv
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +26,7 @@ from robotlib.gesture.records import FigureName
 from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
 
-UTD_NAME = re.compile(r"^(a\d+)_s\d+_t\d+$")
+UTD_NAME = re.compile(r"^(a\d+)_(s\d+)_t\d+$")
 SIDES = ("demo", "robot")  # the demonstrator's drawing and the robot's, as metrics.json names them
 
 
@@ -37,6 +38,7 @@ class Label:
     name: str | None = None
     figure: FigureName | None = None
     drawing_class: str | None = None  # in the vocabulary of drawing.demo_class/robot_class
+    subject: str | None = None  # who demonstrated it, where known
 
     @property
     def expects(self) -> bool:
@@ -58,6 +60,12 @@ def utd_action(path: str | Path) -> str | None:
     return m.group(1) if m else None
 
 
+def utd_subject(path: str | Path) -> str | None:
+    """The subject of a UTD-MHAD-style file name (``s3``), or None."""
+    m = UTD_NAME.match(Path(path).stem)
+    return m.group(2) if m else None
+
+
 class Labels:
     """The actions of recorded motions: a labels CSV's rows, by file, over the file names."""
 
@@ -69,7 +77,8 @@ class Labels:
         """A CSV with a header: ``motion`` (a file's name, stem, or path from the current
         folder) and ``action``; optional
         ``figure`` (``kind`` or ``kind direction``) and ``class`` (hline, vline, circle, other),
-        which default to what the table of actions says of the action."""
+        which default to what the table of actions says of the action, and ``subject`` (who
+        demonstrated it; default the file's UTD-style name's)."""
         try:
             with Path(path).open(newline="") as f:
                 reader = csv.DictReader(f)
@@ -86,9 +95,10 @@ class Labels:
                     known = known_label(action)
                     figure = (row.get("figure") or "").strip()
                     drawing_class = (row.get("class") or "").strip()
+                    subject = (row.get("subject") or "").strip() or utd_subject(motion)
                     label = Label(action, known.name,
                                   FigureName.parse(figure) if figure else known.figure,
-                                  drawing_class or known.drawing_class)
+                                  drawing_class or known.drawing_class, subject)
                     rows[motion] = label
                     if "/" in motion:  # a path, as --motions takes them (from here)
                         rows[str(Path(motion).expanduser().resolve())] = label
@@ -106,7 +116,7 @@ class Labels:
             if key in self.rows:
                 return self.rows[key]
         action = utd_action(p)
-        return known_label(action) if action else None
+        return replace(known_label(action), subject=utd_subject(p)) if action else None
 
 
 def of_cell(source: str, demo: str, labels: Labels) -> Label | None:
