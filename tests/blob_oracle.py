@@ -1,5 +1,5 @@
 """The OpenCV route to blobs, kept as the test oracle of the vision chain
-(`robotlib.pipeline.markers.MarkerFinder`), which the product no longer runs: the class image
+(`robotlib.pipeline.marker_step.MarkerFinder`), which the product no longer runs: the class image
 (one colour-table lookup per pixel), then OpenCV's 8-connected components of each colour with
 their equal-moment ellipses (`vision.blobs.find_blobs`). The benchmark's baselines
 (`robotlib.bench.vision`) use the same components (`vision.blobs.component_blobs`).
@@ -15,7 +15,7 @@ from collections.abc import Iterable
 import numpy as np
 from numpy.typing import NDArray
 
-from robotlib.pipeline.markers import MIN_AREA_PX
+from robotlib.pipeline.marker_step import MIN_AREA_PX
 from vision.blobs import Blob, find_blobs
 from vision.colour_table import ColourTable
 from vision.frame import YUV422Frame

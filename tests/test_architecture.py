@@ -450,7 +450,7 @@ def test_the_vision_checks_find_made_up_offenders():
         "3: from vision.frame import BadInput"]
 
 
-#: Names that bypass the one vision chain (`robotlib.pipeline.markers.MarkerFinder`) or the one
+#: Names that bypass the one vision chain (`robotlib.pipeline.marker_step.MarkerFinder`) or the one
 #: moving average (`ONE_OF_EACH`); OpenCV's components are the tests' oracle and the
 #: benchmark's baseline.
 SIDE_PATHS = ("find_blobs", "component_blobs", "connectedComponents",
@@ -482,3 +482,31 @@ def test_the_side_path_check_finds_one():
         "uses uniform_filter1d", "uses connectedComponents"}
     assert second_definitions({"robotlib/fuzzy/x.py": probe}, ONE_OF_EACH) == [
         "robotlib/fuzzy/x.py:4 moving_average (the one is in robotlib/pipeline/smooth.py)"]
+
+
+def shared_names(groups: dict[str, list[str]]) -> list[str]:
+    """The module names (file stems) that more than one of ``groups`` (folder -> stems) uses."""
+    seen: dict[str, list[str]] = {}
+    for folder, stems in groups.items():
+        for stem in stems:
+            seen.setdefault(stem, []).append(folder)
+    return sorted(f"{stem}: {', '.join(folders)}" for stem, folders in seen.items()
+                  if len(folders) > 1)
+
+
+def test_step_and_plot_modules_have_names_to_grep():
+    # a pipeline step's module is not named as the vision module it runs, and each package's
+    # plots have a name of their own (grep finds the one that is meant)
+    def stems(folder: Path, pattern: str = "*.py") -> list[str]:
+        return [p.stem for p in folder.glob(pattern) if p.stem != "__init__"]
+
+    assert shared_names({"vision": stems(ROOT / "vision"),
+                         "robotlib/pipeline": stems(ROOT / "robotlib/pipeline")}) == []
+    plots = {p.parent.relative_to(ROOT).as_posix(): [p.stem] for pkg in PACKAGES
+             for p in sources(pkg) if "plot" in p.stem}
+    assert len(plots) >= 8 and shared_names(plots) == []
+
+
+def test_the_name_check_finds_a_shared_name():
+    assert shared_names({"vision": ["markers", "blobs"], "robotlib/pipeline": ["markers"]}) == [
+        "markers: vision, robotlib/pipeline"]

@@ -12,7 +12,7 @@ from robotlib.bench.tight_baseline import TightBaselineFinder, fit_yuv_threshold
 from robotlib.bench.vision import render_bench_frames, run_pipeline, run_vision_bench
 from robotlib.commands.bench import vision_summary
 from robotlib.models import load_colour_table
-from robotlib.pipeline.markers import MarkerRules
+from robotlib.pipeline.marker_step import MarkerRules
 from vision.blobs import component_blobs
 from vision.markers import (
     AMBIGUOUS,

@@ -215,7 +215,7 @@ def test_summary_has_every_headline_per_subject_and_the_worst_beside_the_mean(tm
     assert g["robot_of_recognised"] == {"judged": 4, "correct": 3, "accuracy": 0.75}
     text = summ.subject_table(summ.summarise(rows))
     assert "s2" in text and "1/3" in text and "worst: demo s2 33%" in text
-    from robotlib.evaluate.plots import plot_subjects
+    from robotlib.evaluate.grid_plots import plot_subjects
     assert plot_subjects(tmp_path / "subjects.png", summ.summarise(rows))
     assert (tmp_path / "subjects.png").stat().st_size > 0
     assert not plot_subjects(tmp_path / "one.png", summ.summarise(rows[:3]))  # s1 alone
@@ -432,7 +432,7 @@ def test_a_cell_without_a_value_for_other_reasons_is_missing_and_still_worst():
 
 
 def test_the_error_plot_counts_failed_and_inkless_cells(tmp_path):
-    from robotlib.evaluate.plots import plot_errors
+    from robotlib.evaluate.grid_plots import plot_errors
 
     cells = _a9_cells(3)
     drawing = {"shape_error": 0.2, "robot_figure": {"kind": "circle", "direction": "cw"}}

@@ -69,7 +69,7 @@ def test_scripted_figures_table_and_clean_paths():
 
 @needs_utd
 def test_a_few_clips_make_a_table_and_pictures(tmp_path):
-    from robotlib.gesture.plot import plot_actions, plot_confusion, plot_reading
+    from robotlib.gesture.reading_plots import plot_actions, plot_confusion, plot_reading
 
     clips = [UTD / "a9_s2_t1.trc", UTD / "a2_s1_t2.trc", UTD / "a11_s2_t2.trc"]
     rows = evaluate_clips(clips)
@@ -84,7 +84,7 @@ def test_a_few_clips_make_a_table_and_pictures(tmp_path):
 
 @needs_utd
 def test_a_phase_sweep_reads_each_clip_at_each_phase(tmp_path):
-    from robotlib.gesture.plot import plot_phase_sweep
+    from robotlib.gesture.reading_plots import plot_phase_sweep
 
     clips = [UTD / "a1_s1_t4.trc", UTD / "a9_s2_t1.trc"]
     rows = phase_sweep(clips, 4, frame="body")
@@ -107,7 +107,7 @@ def test_a_phase_sweep_reads_each_clip_at_each_phase(tmp_path):
 
 
 def test_a_phase_sweep_needs_a_positive_count(tmp_path):
-    from robotlib.gesture.plot import plot_phase_sweep
+    from robotlib.gesture.reading_plots import plot_phase_sweep
 
     for bad in (0, -1, 2.5):
         with pytest.raises(BadInput, match="phases must be a positive integer"):
@@ -119,7 +119,7 @@ def test_a_phase_sweep_needs_a_positive_count(tmp_path):
 
 
 def test_plotting_does_not_touch_matplotlib_at_import():
-    code = "import sys, robotlib.gesture.plot, robotlib.gesture.evaluate; " \
+    code = "import sys, robotlib.gesture.reading_plots, robotlib.gesture.evaluate; " \
            "print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, cwd=ROOT)

@@ -28,10 +28,10 @@ from robotlib.inverse.features import (
     yaw_axis_from_figure,
     yaw_axis_from_joints,
 )
+from robotlib.inverse.learning_plots import plot_learning_curves
 from robotlib.inverse.lm import levenberg_marquardt
 from robotlib.inverse.mlp import TanhMLP, forward, init_params, jacobian
 from robotlib.inverse.nets import NET_NAMES, InverseModels, train_inverse_models
-from robotlib.inverse.plots import plot_learning_curves
 from robotlib.inverse.training_data import make_training_data
 from robotlib.inverse.workspace import default_workspace
 from robotlib.motion.figures import FigureSpec, make_figure

@@ -175,7 +175,7 @@ def test_ik_reaches_any_reachable_target(direction, reach, swivel):
 
 
 def test_plot_writes_a_png(tmp_path):
-    from robotlib.motion.plot import plot_arm_motion
+    from robotlib.motion.motion_plots import plot_arm_motion
 
     out = plot_arm_motion(make_figure(FigureSpec("vline")), tmp_path / "sub" / "vline.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000

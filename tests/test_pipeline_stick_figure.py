@@ -9,7 +9,7 @@ import pytest
 
 from robotlib.common.errors import BadInput
 from robotlib.pipeline.records import GroundTruth, Observation, PerceivedFrame
-from robotlib.pipeline.stick_figure import MAX_GAP_FRAMES, PERCEPTION, SOURCES, bridge_gaps
+from robotlib.pipeline.stick_figure_step import MAX_GAP_FRAMES, PERCEPTION, SOURCES, bridge_gaps
 from vision.stick_figure import stick_error_deg
 
 
@@ -104,7 +104,7 @@ def test_the_oracle_registers_then_gives_the_truth() -> None:
 
 def test_a_gap_is_bridged_over_the_same_time_at_any_camera_rate() -> None:
     """At 30 fps a gap of up to 0.2 s is six frames, and the job bridges six (as three at 15)."""
-    from robotlib.pipeline.stick_figure import max_gap_frames
+    from robotlib.pipeline.stick_figure_step import max_gap_frames
 
     assert max_gap_frames(15.0) == MAX_GAP_FRAMES and max_gap_frames(30.0) == 2 * MAX_GAP_FRAMES
     frames, _ = _frames(12, set(range(3, 9)))

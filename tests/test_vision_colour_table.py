@@ -12,8 +12,8 @@ import pytest
 from robotlib.common.errors import BadInput
 from vision import DEFAULT_CLASSES, ColourClass, ColourTable, YUV422Frame, table_file
 from vision.labels import load_mask, save_mask
-from vision.plots import plot_resolution_study, plot_sigma_curve
 from vision.studies import resolution_study
+from vision.study_plots import plot_resolution_study, plot_sigma_curve
 from vision.table_training import gather_pixels, train_colour_table
 
 try:

@@ -8,7 +8,7 @@ import pytest
 from blob_oracle import blobs
 
 from robotlib.common.errors import BadInput
-from robotlib.pipeline.markers import MarkerRules, markers
+from robotlib.pipeline.marker_step import MarkerRules, markers
 from vision import (
     Camera,
     Marker,
@@ -19,8 +19,8 @@ from vision import (
     YUV422Frame,
 )
 from vision.markers import marker_colour_index
-from vision.plots import plot_direction_errors
 from vision.stick_figure import stick_error_deg
+from vision.study_plots import plot_direction_errors
 from vision.table_training import train_colour_table
 
 try:

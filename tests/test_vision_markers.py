@@ -7,7 +7,7 @@ import pytest
 from blob_oracle import blobs as find_blobs
 
 from robotlib.common.errors import BadInput
-from robotlib.pipeline.markers import MarkerRules, markers
+from robotlib.pipeline.marker_step import MarkerRules, markers
 from vision import DEFAULT_CLASSES, Blob, Marker, Markers, find_markers
 from vision.markers import marker_colour_index
 

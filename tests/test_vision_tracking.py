@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from robotlib.bench.vision import hide_marker
 from robotlib.models import load_colour_table
-from robotlib.pipeline.markers import ASKED, UNTRACKED, MarkerFinder
+from robotlib.pipeline.marker_step import ASKED, UNTRACKED, MarkerFinder
 from vision.blobs import central_moments, ellipse_from_mask
 from vision.frame import YUV422Frame
 from vision.lookup import (

@@ -11,7 +11,7 @@ def test_watch_renders_every_frame_before_perceiving_any(monkeypatch) -> None:
     camera's buffer (`watch`): no rendering between two perceived frames, where it would leave
     the perceiving core's caches cold; the progress follows the rendering."""
     import robotlib.pipeline.watch as watching
-    from robotlib.pipeline.stick_figure import VisionSource
+    from robotlib.pipeline.stick_figure_step import VisionSource
 
     events: list[tuple[str, int]] = []
     observe = watching.observe

@@ -1,7 +1,7 @@
 """Blobs: 8-connected components of one colour class, each approximated by an ellipse.
 
 Thesis §4.3, Fig. 4.6; DESIGN.md §6. The product's vision chain labels components by runs
-(`vision.lookup`, through `robotlib.pipeline.markers.MarkerFinder`) and makes each a `Blob` by
+(`vision.lookup`, through `robotlib.pipeline.marker_step.MarkerFinder`) and makes each a `Blob` by
 `blob_of_component`. OpenCV's components (`find_blobs`, `component_blobs`) give the same blobs
 from a class image: they are kept only as the chain's test oracle (tests/blob_oracle.py) and the
 benchmark's baselines (`robotlib.bench.vision`). The ellipse has the component's second central

@@ -6,7 +6,7 @@ The marker of a joint is the largest *plausible* blob of its colour (DESIGN.md Â
 marker is "ok", "missing" or "ambiguous", and the frame's status the worst of the three
 (`find_markers` says when each). Markers whose discs touch in the image are listed in
 ``Markers.touching`` (`touching_joints`). Short runs of frames without a figure are bridged
-later, on the stick figures (`robotlib.pipeline.stick_figure.bridge_gaps`).
+later, on the stick figures (`robotlib.pipeline.stick_figure_step.bridge_gaps`).
 """
 
 from __future__ import annotations

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from robotlib.pipeline.markers import MarkerRules
+from robotlib.pipeline.marker_step import MarkerRules
 from vision.frame import YUV422Frame
 from vision.markers import (
     AMBIGUOUS,

@@ -34,9 +34,9 @@ from robotlib.bench.tight_baseline import (
 from robotlib.log import topics
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import demonstration
-from robotlib.pipeline.markers import MarkerFinder, MarkerRules
+from robotlib.pipeline.marker_step import MarkerFinder, MarkerRules
 from robotlib.pipeline.records import Observation
-from robotlib.pipeline.stick_figure import SOURCES, VisionSource
+from robotlib.pipeline.stick_figure_step import SOURCES, VisionSource
 from robotlib.training.colour_table import marker_precision_recall
 from vision.blobs import Blob, component_blobs
 from vision.camera import Camera
@@ -48,7 +48,7 @@ from vision.perspective import PerspectiveEstimator
 from vision.stick_figure import stick_error_deg
 
 FIGURES = ("hline", "vline", "circle")
-PIPELINE_DOES = ("the product's chain (robotlib.pipeline.stick_figure.VisionSource, "
+PIPELINE_DOES = ("the product's chain (robotlib.pipeline.stick_figure_step.VisionSource, "
                  "perspective): numba GRNN colour-table lookup of the YUYV words and run-based "
                  "labelling with moments in one pass, whole frames while registering, then "
                  "tracked windows with the guard's row scan; marker rules; stick figure")

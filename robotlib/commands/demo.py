@@ -28,9 +28,9 @@ def register(sub: SubParsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from robotlib.pipeline.config import ImitationConfig
     from robotlib.pipeline.demonstration import demonstration
-    from robotlib.pipeline.frame import camera_view
+    from robotlib.pipeline.frame_step import camera_view
     from robotlib.pipeline.job import IMITATE_OUTPUTS, imitate
-    from robotlib.pipeline.plots import plot_camera_view
+    from robotlib.pipeline.run_plots import plot_camera_view
 
     config = ImitationConfig(figure="circle")
 

@@ -20,7 +20,7 @@ from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import LEVELS
 from robotlib.pipeline.inverse import INVERSE_MODELS
-from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.stick_figure_step import SOURCES
 
 
 def register(sub: SubParsers) -> None:

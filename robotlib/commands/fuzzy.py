@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
     from robotlib.common.output_files import check_output_folder, staged_outputs
     from robotlib.fuzzy.experiment import FuzzyConfig, run_fuzzy
-    from robotlib.fuzzy.plots import plot_learning_curves, plot_tracking
+    from robotlib.fuzzy.fuzzy_plots import plot_learning_curves, plot_tracking
     from robotlib.fuzzy.series import FILE_NAME as SERIES_FILE
     from robotlib.fuzzy.series import to_series
 

@@ -92,7 +92,7 @@ def _info(args: argparse.Namespace) -> int:
     with LogReader(args.log) as reader:
         info = reader.info
         if args.plot:
-            from robotlib.log.plot import plot_timeline
+            from robotlib.log.timeline_plot import plot_timeline
 
             plot_timeline(reader, args.plot)
     if args.json:

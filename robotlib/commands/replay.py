@@ -13,7 +13,7 @@ from robotlib.commands.shared.console import hooks
 from robotlib.commands.shared.options import SubParsers, add_force
 from robotlib.pipeline.config import LEVELS
 from robotlib.pipeline.inverse import INVERSE_MODELS
-from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.stick_figure_step import SOURCES
 
 
 def register(sub: SubParsers) -> None:

@@ -38,8 +38,8 @@ def register(sub: SubParsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from robotlib.common.output_files import check_destination, staged_file
-    from robotlib.pipeline.frame import camera_view
-    from robotlib.pipeline.plots import plot_camera_view
+    from robotlib.pipeline.frame_step import camera_view
+    from robotlib.pipeline.run_plots import plot_camera_view
 
     if args.out.suffix.lower() != ".png":
         raise BadInput(f"--out must be a .png file, got {args.out}")

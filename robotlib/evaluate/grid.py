@@ -32,7 +32,7 @@ from robotlib.pipeline.config import (
     default_motion_frame,
 )
 from robotlib.pipeline.inverse import INVERSE_MODELS
-from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.robots import load_robot
 
 ALL = "all"

@@ -30,7 +30,7 @@ from distributed import WorkerPlugin
 
 from robotlib.common.errors import BadInput, RuntimeFailure
 from robotlib.common.output_files import check_output_folder, staged_outputs
-from robotlib.evaluate import plots, summary
+from robotlib.evaluate import grid_plots, summary
 from robotlib.evaluate.cells import START_TOPIC, one_line, run_cell
 from robotlib.evaluate.grid import Cell, Grid
 from robotlib.evaluate.labels import Labels, of_cell
@@ -55,7 +55,7 @@ LOCK_FILE = ".lock"
 FINISHED = ("ok", "bad-input")
 #: What an evaluation writes to its folder (a previous run's, without --resume or --force, is
 #: refused: `robotlib.common.output_files.check_output_folder`).
-OUTPUTS = (GRID_FILE, RESULTS, SUMMARY_FILE, CELLS, *plots.PLOTS)
+OUTPUTS = (GRID_FILE, RESULTS, SUMMARY_FILE, CELLS, *grid_plots.PLOTS)
 DEFAULT_DASHBOARD = ":8787"
 
 
@@ -363,7 +363,7 @@ def evaluate(grid: Grid, out: Path, *, workers: int | None = None,
             summ = summary.summarise(rows, len(cells))
             summary.write(out / SUMMARY_FILE, summ)
         with staged_outputs(out, OUTPUTS, force=True) as staging:  # checked above
-            written = (RESULTS, SUMMARY_FILE, *plots.plot_all(staging.path, rows, summ))
+            written = (RESULTS, SUMMARY_FILE, *grid_plots.plot_all(staging.path, rows, summ))
     return Outcome(len(cells), len(skipped), len(todo), summ["ok"], summ["failed"], retried,
                    time.perf_counter() - t_start, startup_s, run_s, summ, written)
 

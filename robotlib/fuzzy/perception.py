@@ -1,8 +1,8 @@
 """What the imitator perceives of the actor: features of its three markers' blobs (thesis §4.5.1).
 
 `Perceiver(colours, mode, rng)` turns rendered views into features, frame by frame, through the
-product's one vision chain (`robotlib.pipeline.markers.MarkerFinder`, whole frames). The mode is a
-perception variant of `robotlib.pipeline.stick_figure.PERCEPTION` (`MODES`): ``colour-table``
+product's one vision chain (`robotlib.pipeline.marker_step.MarkerFinder`, whole frames). The
+mode is a variant of `robotlib.pipeline.stick_figure_step.PERCEPTION` (`MODES`): ``colour-table``
 (registered here) reads the noisy camera frame with a colour table trained on the scene's own
 renders (`fit`); ``oracle`` reads the renderer's segmentation labels instead (`truth_frame`).
 Per marker colour, the largest blob gives 6 features (`FEATURE_NAMES`): present, centre u / W
@@ -21,8 +21,8 @@ from numpy.typing import NDArray
 from robotlib.backends.camera_sensor import NoiseModel, to_frame
 from robotlib.backends.world import RenderedView
 from robotlib.common.errors import BadInput
-from robotlib.pipeline.markers import MIN_AREA_PX, MarkerFinder, MarkerRules
-from robotlib.pipeline.stick_figure import PERCEPTION, PerceptionSpec
+from robotlib.pipeline.marker_step import MIN_AREA_PX, MarkerFinder, MarkerRules
+from robotlib.pipeline.stick_figure_step import PERCEPTION, PerceptionSpec
 from vision.blobs import Blob
 from vision.colour_table import DEFAULT_CLASSES, ColourClass, ColourTable
 from vision.frame import YUV422Frame

@@ -312,12 +312,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     scripted = evaluate_scripted()
     print(format_scripted(scripted))
     if args.plots:
-        from robotlib.gesture.plot import plot_actions, plot_confusion
+        from robotlib.gesture.reading_plots import plot_actions, plot_confusion
 
         plot_confusion(rows, args.plots / f"confusion_noise{args.noise:g}.png")
         plot_actions(rows, args.plots / f"actions_noise{args.noise:g}.png")
         if sweep:
-            from robotlib.gesture.plot import plot_phase_sweep
+            from robotlib.gesture.reading_plots import plot_phase_sweep
 
             plot_phase_sweep(sweep, args.plots / f"phases{args.phases}.png")
     return 0

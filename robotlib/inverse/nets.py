@@ -317,7 +317,7 @@ def train_inverse_models(robot: str = "nao", arm: str = "right", seed: int = 0,
         progress=progress)
     if plot_dir is not None:
         from robotlib.common.output_files import staged_outputs
-        from robotlib.inverse.plots import plot_learning_curves
+        from robotlib.inverse.learning_plots import plot_learning_curves
 
         # checked by the command before training (its --force)
         with staged_outputs(plot_dir, REPORT_FILES, force=True, what="--report") as staging:

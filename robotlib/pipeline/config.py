@@ -2,7 +2,7 @@
 `BadInput` (exit 2) before any work is done.
 
 Every variant is a name looked up in its step's registry: the perception method
-(`robotlib.pipeline.stick_figure.SOURCES`), the inverse model (`robotlib.pipeline.inverse.
+(`robotlib.pipeline.stick_figure_step.SOURCES`), the inverse model (`robotlib.pipeline.inverse.
 INVERSE_MODELS`), the backend (`robotlib.backends.registry.BACKENDS`). The recorded form of a
 configuration (`to_json`) goes into the perception log's metadata, so that a replay knows how the
 log was made.
@@ -25,7 +25,7 @@ from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion import check_motion_path
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.inverse import INVERSE_MODELS
-from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.robots import load_robot
 
 IMITATORS = ("nao", "nao-v32", "nao-v5")  # robots with the Nao's four-joint right arm

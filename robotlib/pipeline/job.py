@@ -28,7 +28,7 @@ from robotlib.pipeline.inverse import INVERSE_MODELS, InverseModel
 from robotlib.pipeline.measure import draw, measure, write_results
 from robotlib.pipeline.reproduce import reproduce
 from robotlib.pipeline.steps import Progress
-from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.pipeline.watch import Watched, watch
 from robotlib.robots import load_robot
 from vision.colour_table import ColourTable

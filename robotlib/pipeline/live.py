@@ -56,7 +56,7 @@ from robotlib.log.schema import CameraModel
 from robotlib.pipeline import messages
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import DEMONSTRATION, REGISTRATION
-from robotlib.pipeline.frame import CAMERA, rebuilt_demonstration
+from robotlib.pipeline.frame_step import CAMERA, rebuilt_demonstration
 from robotlib.pipeline.job import (
     IMITATE_OUTPUTS,
     NO_HOOKS,
@@ -68,7 +68,7 @@ from robotlib.pipeline.job import (
 from robotlib.pipeline.messages import open_log
 from robotlib.pipeline.recorded import check_record_destination
 from robotlib.pipeline.records import Observation, PerceivedFrame, Perception
-from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.pipeline.watch import Watched, perceive
 from robotlib.robots import Arm, load_robot
 from vision.frame import YUV422Frame

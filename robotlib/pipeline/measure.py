@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from robotlib.backends.registry import BACKENDS
 from robotlib.common.errors import BadInput
 from robotlib.gesture import pen_down_strokes
-from robotlib.pipeline import plots
+from robotlib.pipeline import run_plots
 from robotlib.pipeline.board import pen_contact_points
 from robotlib.pipeline.config import JOINTS, ImitationConfig
 from robotlib.pipeline.drawing import (
@@ -154,11 +154,11 @@ def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawi
              f"{config.robot} on {backend}")
     pen_spec = load_robot(config.robot).description.pen
     ex = rep.execution
-    plots.plot_drawing(out / "drawing.png", drawing, title, ex.pen, pen_spec)
+    run_plots.plot_drawing(out / "drawing.png", drawing, title, ex.pen, pen_spec)
     if ex.scene_rgb is not None:
-        plots.save_scene(out / "scene.png", ex.scene_rgb,
+        run_plots.save_scene(out / "scene.png", ex.scene_rgb,
                          None if ex.collisions is None else ex.collisions.summary())
-    plots.plot_joints(out / "joints.png", rep.joints.names, rep.joints.q, rep.smoothed.q,
+    run_plots.plot_joints(out / "joints.png", rep.joints.names, rep.joints.q, rep.smoothed.q,
                       rep.targets.q, rep.targets.frames, rep.closed_form.q, ex.measured,
                       rep.targets.frames[ex.step_target], title, config.camera_fps)
     metrics.write(out / "metrics.json")

@@ -21,10 +21,10 @@ from robotlib.models import load_colour_table
 from robotlib.pipeline import messages
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import demonstration
-from robotlib.pipeline.frame import observe_log
+from robotlib.pipeline.frame_step import observe_log
 from robotlib.pipeline.job import NO_HOOKS, Extra, Hooks, finish, load_inputs
 from robotlib.pipeline.steps import Progress
-from robotlib.pipeline.stick_figure import SOURCES
+from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.pipeline.watch import Watched, watch, watch_log
 
 #: The files `replay` writes (its log is never among them, nor replaced).

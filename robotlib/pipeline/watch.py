@@ -19,11 +19,11 @@ from robotlib.models import load_colour_table
 from robotlib.pipeline import messages
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration, demonstration
-from robotlib.pipeline.frame import LoggedDemonstration, RenderClock, observe
-from robotlib.pipeline.markers import MarkerObservation
+from robotlib.pipeline.frame_step import LoggedDemonstration, RenderClock, observe
+from robotlib.pipeline.marker_step import MarkerObservation
 from robotlib.pipeline.records import Observation, Observations, PerceivedFrame, Perception
 from robotlib.pipeline.steps import CHAINS, Chain, Context, Progress, Records
-from robotlib.pipeline.stick_figure import (
+from robotlib.pipeline.stick_figure_step import (
     SOURCES,
     StickFigureSource,
     bridge_gaps,
@@ -57,7 +57,7 @@ class MarkerFrames:
 
 
 class Frame:
-    name, module = "frame", "robotlib.pipeline.frame"
+    name, module = "frame", "robotlib.pipeline.frame_step"
     requires, provides = (Demonstration,), (Observations,)
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
@@ -82,7 +82,7 @@ class Frame:
 
 
 class Markers:
-    name, module = "markers", "robotlib.pipeline.markers"
+    name, module = "markers", "robotlib.pipeline.marker_step"
     requires, provides = (Observations,), (MarkerFrames,)
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
@@ -99,7 +99,7 @@ class Markers:
 
 
 class StickFigure:
-    name, module = "stick figure", "robotlib.pipeline.stick_figure"
+    name, module = "stick figure", "robotlib.pipeline.stick_figure_step"
     requires, provides = (MarkerFrames,), (Perception,)
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
@@ -130,7 +130,7 @@ class StickFigure:
 
 
 class Gaps:
-    name, module = "gaps", "robotlib.pipeline.stick_figure"
+    name, module = "gaps", "robotlib.pipeline.stick_figure_step"
     requires, provides = (Perception, MarkerFrames), (Perception,)
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:

@@ -22,8 +22,8 @@ from robotlib.training.labelled_frames import LabelledFrame, labelled_frames
 from vision import table_file
 from vision.colour_table import DEFAULT_CLASSES, ColourTable
 from vision.grnn import bake_lut, sigma_curve
-from vision.plots import plot_resolution_study, plot_sigma_curve
 from vision.studies import resolution_study
+from vision.study_plots import plot_resolution_study, plot_sigma_curve
 
 HARD_RING_PX = 2
 CAP_PER_CLASS = 4000

@@ -6,7 +6,7 @@ in the classes' display colours: by default the product's own table
 option ``table=PATH``; ``table=none`` shows the frame dimmed instead. The ellipses come from
 the log's ``/vision/blobs`` and the markers (labelled S, E, W) from ``/vision/markers``; where
 the log has none and a table is used, the product's vision chain finds them here
-(`robotlib.pipeline.markers.MarkerFinder`, whole frames).
+(`robotlib.pipeline.marker_step.MarkerFinder`, whole frames).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 
 from robotlib.common.errors import BadInput
 from robotlib.log import topics
-from robotlib.pipeline.markers import MarkerFinder
+from robotlib.pipeline.marker_step import MarkerFinder
 from station import draw
 from station.plugins import Plugin, View
 from station.plugins.raw import frame_rgb

@@ -6,7 +6,7 @@ Provides: one `PerceivedFrame` per observation.
 
 `PERCEPTION` registers every perception variant of the product; `SOURCES` holds the ones that
 give a stick figure, chosen by name: ``perspective`` and ``thesis`` (the vision chain,
-`robotlib.pipeline.markers.MarkerFinder`, then our perspective or the thesis's orthographic
+`robotlib.pipeline.marker_step.MarkerFinder`, then our perspective or the thesis's orthographic
 method) and ``oracle`` (the simulator's true figure, in place of vision). `bridge_gaps` then
 fills short runs of frames without a figure, with status ``interpolated``.
 """
@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 from robotlib.common.errors import BadInput
 from robotlib.motion.world_frame import reach_elbow
-from robotlib.pipeline.markers import MarkerFinder, MarkerObservation
+from robotlib.pipeline.marker_step import MarkerFinder, MarkerObservation
 from robotlib.pipeline.records import (
     INTERPOLATED,
     LOST,
