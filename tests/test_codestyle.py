@@ -36,17 +36,9 @@ def test_mypy_is_clean():
 #: A module's docstring says what it is for and how to use it, in a few lines; the detail lives
 #: with the function or class it describes, measured figures in the README.
 MAX_MODULE_DOCSTRING_LINES = 12
-#: Modules whose owners are trimming their docstrings at the same time (the pipeline, gesture,
-#: fuzzy and plugin modules, the evaluation's labels and summary, the station's demo): this
-#: list is emptied when their work is merged.
-PENDING_DOCSTRINGS = {
-    "robotlib/evaluate/summary.py", "robotlib/fuzzy/learning.py", "robotlib/fuzzy/membership.py",
-    "robotlib/fuzzy/scenes.py", "robotlib/fuzzy/series.py", "robotlib/gesture/__init__.py",
-    "robotlib/gesture/evaluate.py", "robotlib/gesture/models.py", "robotlib/gesture/pieces.py",
-    "robotlib/gesture/plane.py", "robotlib/gesture/reach.py", "robotlib/gesture/read.py",
-    "robotlib/gesture/segment.py", "robotlib/pipeline/live.py", "robotlib/pipeline/metrics.py",
-    "robotlib/pipeline/pen_plan.py", "robotlib/pipeline/pen_reach.py",
-}
+#: Modules allowed a longer docstring for a while (a module whose docstring is being trimmed
+#: in a branch of its own); empty: every module is held to the limit.
+PENDING_DOCSTRINGS: set[str] = set()
 
 
 def docstring_lines(source: str) -> int:

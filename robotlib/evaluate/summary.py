@@ -1,30 +1,8 @@
 """``summary.json``: the evaluation per group of parameters, and its table for the terminal.
 
-A group is the cells that share every parameter but the demonstration and the seed (level,
-perception, robot, inverse, backend, and the camera rate they ran at). For each group: how many
-cells, how many finished ok, failed (by status) and left no ink; for each metric
-(`SUMMARISED`) the count, mean, median and 90th percentile (`metric_stats`); and where cells
-have a label (a recorded motion of a known action, or a scripted figure), the recognition on
-each side (``demo``: the demonstrator's drawing, ``robot``: the robot's): accuracy, the same
-per action, and the confusion table (actions x recognised figures, counts, every labelled
-cell).
-
-Where cells name their subject (who demonstrated: `labels`), each group also has
-``subjects`` (`by_subject`): every headline figure per subject (cells, failed, no ink,
-recognition on each side overall and per action, the robot's ink read right of the demos
-recognised, the shape error's median and p90), the mean over the subjects, and the worst
-subject of each figure beside it: a method tuned on some people is judged on the next ones.
-
-Every headline is over all the cells of its group (`RULE`, which summary.json repeats):
-
-- recognition is over every cell whose label says what figure it should give; a cell that
-  failed, or whose side recognised nothing (for the robot's drawing: no ink to read), counts
-  as not recognised (the confusion table's columns ``(failed)``, ``(no ink)``, ``(none)``);
-- a metric with a worst value (`WORST`: the shape errors, the inked fraction) counts a cell
-  that failed, or has no value (no ink, nothing read), as that worst value, so its ``n`` is
-  every cell of the group; ``failed``, ``no_ink`` and ``missing`` say how many of them;
-- a metric without one (angles, closure, time) is over the cells that measured it, and says
-  beside it how many cells failed or have no value (``worst`` null, ``n`` the cells measured).
+`summarise` turns results.csv's rows into summary.json's content (per group: cells, failures,
+each metric's figures, the recognition on each side, the figures per subject), `write` writes
+it and `table` prints it. Every headline is over all the cells of its group (`RULE`).
 """
 
 from __future__ import annotations
@@ -280,7 +258,35 @@ def group_key(r: Mapping[str, Any]) -> tuple[str, ...]:
 
 def summarise(rows: Sequence[Mapping[str, Any]], total_cells: int | None = None
               ) -> dict[str, Any]:
-    """summary.json's content from results.csv's rows (typed, as `results.row` makes them)."""
+    """summary.json's content from results.csv's rows (typed, as `results.row` makes them).
+
+    A group is the cells that share every parameter but the demonstration and the seed (level,
+    perception, robot, inverse, backend, and the camera rate they ran at). For each group: how
+    many cells, how many finished ok, failed (by status) and left no ink; for each metric
+    (`SUMMARISED`) the count, mean, median and 90th percentile (`metric_stats`); and where cells
+    have a label (a recorded motion of a known action, or a scripted figure), the recognition on
+    each side (``demo``: the demonstrator's drawing, ``robot``: the robot's): accuracy, the same
+    per action, and the confusion table (actions x recognised figures, counts, every labelled
+    cell).
+
+    Where cells name their subject (who demonstrated: `labels`), each group also has
+    ``subjects`` (`by_subject`): every headline figure per subject (cells, failed, no ink,
+    recognition on each side overall and per action, the robot's ink read right of the demos
+    recognised, the shape error's median and p90), the mean over the subjects, and the worst
+    subject of each figure beside it: a method tuned on some people is judged on the next ones.
+
+    Every headline is over all the cells of its group (`RULE`, which summary.json repeats):
+
+    - recognition is over every cell whose label says what figure it should give; a cell that
+      failed, or whose side recognised nothing (for the robot's drawing: no ink to read), counts
+      as not recognised (the confusion table's columns ``(failed)``, ``(no ink)``, ``(none)``);
+    - a metric with a worst value (`WORST`: the shape errors, the inked fraction) counts a cell
+      that failed, or has no value (no ink, nothing read), as that worst value, so its ``n`` is
+      every cell of the group; ``failed``, ``no_ink`` and ``missing`` say how many of them;
+    - a metric without one (angles, closure, time) is over the cells that measured it, and says
+      beside it how many cells failed or have no value (``worst`` null, ``n`` the cells
+      measured).
+    """
     groups: dict[tuple[str, ...], list[Mapping[str, Any]]] = {}
     for r in rows:
         groups.setdefault(group_key(r), []).append(r)

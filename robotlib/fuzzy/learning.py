@@ -1,24 +1,11 @@
 """One network per fuzzy membership function, from blob features (thesis §4.5.1).
 
-The thesis trains "one network for one membership function": with five sets per joint and
-three joints, 15 networks. Each is a scikit-learn `MLPRegressor` with one hidden layer of tanh
-units and one output, trained by L-BFGS (the thesis's era used Levenberg-Marquardt, another
-second-order method suited to small nets and small data sets; sklearn has no LM). Training runs
-in chunks of ``chunk_iterations`` (``warm_start``), and after each chunk the training and
-validation errors are recorded: the learning curves. With ``early_stopping`` each network
-keeps the weights of the chunk with the lowest validation error (the validation split then
-selects the model, so its final error is optimistic; the test motion is the honest score). It is
-off by default: with 100 validation steps the choice was noisy and the test errors got worse
-(Aibo pairs, seeds 0-1: worst joint 0.094 without, 0.110 with).
-Inputs are standardised on the training split.
-
-Training / validation split: consecutive time steps are nearly equal, so a random split would
-validate on near-copies of training samples. The steps are cut into blocks of
-``block_steps``; every ``round(1 / validation_fraction)``-th block is held out.
-
-Follows the scikit-learn estimator conventions (STYLE.md §10): ``__init__`` stores the
-hyperparameters, ``fit`` returns self and sets trailing-underscore attributes, ``predict``
-checks shapes and that the model is fitted.
+`MembershipNetworks` learns blob features (N, F) -> memberships (N, J, S), one small MLP per
+joint and fuzzy set, and records learning curves (`LearningCurves`) as it trains;
+`block_split` is its training / validation split. Follows the scikit-learn estimator
+conventions (STYLE.md §10): ``__init__`` stores the hyperparameters, ``fit`` returns self and
+sets trailing-underscore attributes, ``predict`` checks shapes and that the model is fitted.
+Early stopping is off by default (README, "The fuzzy imitation: measured figures").
 """
 
 from __future__ import annotations
@@ -46,7 +33,12 @@ class LearningCurves:
 
 def block_split(n: int, validation_fraction: float, block_steps: int
                 ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    """(train, validation) indices: blocks of ``block_steps`` steps, every k-th held out."""
+    """(train, validation) indices: blocks of ``block_steps`` steps, every k-th held out.
+
+    Consecutive time steps are nearly equal, so a random split would validate on near-copies
+    of training samples. The steps are cut into blocks of ``block_steps``; every
+    ``round(1 / validation_fraction)``-th block is held out.
+    """
     if not 0.0 < validation_fraction < 1.0:
         raise BadInput(f"validation_fraction must be in (0, 1), got {validation_fraction}")
     if block_steps < 1 or n < 2 * block_steps:
@@ -62,6 +54,17 @@ def block_split(n: int, validation_fraction: float, block_steps: int
 
 class MembershipNetworks:
     """J x S single-output MLPs: features (N, F) -> memberships (N, J, S).
+
+    The thesis trains "one network for one membership function": with five sets per joint and
+    three joints, 15 networks. Each is a scikit-learn `MLPRegressor` with one hidden layer of
+    tanh units and one output, trained by L-BFGS (the thesis's era used Levenberg-Marquardt,
+    another second-order method suited to small nets and small data sets; sklearn has no LM).
+    Training runs in chunks of ``chunk_iterations`` (``warm_start``), and after each chunk the
+    training and validation errors are recorded: the learning curves. With ``early_stopping``
+    each network keeps the weights of the chunk with the lowest validation error (the
+    validation split then selects the model, so its final error is optimistic; the test motion
+    is the honest score); it is off by default, for the figures in the README. Inputs are
+    standardised on the training split.
 
     Parameters
     ----------

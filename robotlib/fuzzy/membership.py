@@ -1,28 +1,11 @@
 """Triangular fuzzy membership functions over a joint's range: fuzzify and defuzzify.
 
-Thesis §4.5, Fig. 4.8: each joint is described qualitatively by five fuzzy sets with triangular
-membership functions spread evenly over its range (for the Aibo: "down", "half-down", "middle",
-"half-up", "up"). The peaks are at ``lower + k (upper - lower) / 4``, k = 0..4; each triangle
-falls to 0 at its neighbours' peaks, and the two outer sets are shoulders (1 beyond the range).
-The memberships of an angle therefore form a partition of unity: they are >= 0, sum to 1, and
-at most two neighbours are non-zero.
-
-Defuzzification is the weighted average of the peaks (the centroid of singletons at the peaks,
-e.g. Ross, *Fuzzy Logic with Engineering Applications*, 3rd ed., §4.2). For a partition of
-unity of triangles this is the exact inverse of fuzzification on the same range, and
-defuzzifying onto *another* range is the linear map between the two ranges: that is how the
-imitator turns the actor's memberships into its own joint angles (DESIGN.md §12).
-
-numpy is all this needs; a fuzzy library (scikit-fuzzy) would add a dependency for
-``numpy.interp`` and a weighted mean, and its ``defuzz`` works on sampled universes rather than
-on a few singletons.
-
->>> import numpy as np
->>> mu = fuzzify(np.radians(30.0), np.radians(-117.0), np.radians(117.0))
->>> mu.round(3).tolist()
-[0.0, 0.0, 0.487, 0.513, 0.0]
->>> round(float(np.degrees(defuzzify(mu, np.radians(-117.0), np.radians(117.0)))), 6)
-30.0
+Thesis §4.5, Fig. 4.8: each joint is described by five fuzzy sets (`N_SETS`, `peaks`) spread
+evenly over its range. `fuzzify` / `defuzzify` map angles to memberships and back on one range
+(`fuzzify_joints` / `defuzzify_joints` per joint vector); defuzzifying onto another range is
+how the imitator turns the actor's memberships into its own joints (DESIGN.md §12). numpy is
+all this needs (a fuzzy library such as scikit-fuzzy would add a dependency for
+``numpy.interp`` and a weighted mean, and its ``defuzz`` works on sampled universes).
 """
 
 from __future__ import annotations
@@ -55,6 +38,12 @@ def fuzzify(angle_rad: ArrayLike, lower_rad: float, upper_rad: float,
             n_sets: int = N_SETS) -> NDArray[np.float64]:
     """Memberships of angles in the triangular sets of a range.
 
+    The peaks are at ``lower + k (upper - lower) / 4``, k = 0..4 (for the Aibo: "down",
+    "half-down", "middle", "half-up", "up"); each triangle falls to 0 at its neighbours' peaks,
+    and the two outer sets are shoulders (1 beyond the range). The memberships of an angle
+    therefore form a partition of unity: they are >= 0, sum to 1, and at most two neighbours
+    are non-zero.
+
     Parameters
     ----------
     angle_rad : array_like (...)
@@ -79,6 +68,11 @@ def fuzzify(angle_rad: ArrayLike, lower_rad: float, upper_rad: float,
 def defuzzify(memberships: ArrayLike, lower_rad: float, upper_rad: float) -> NDArray[np.float64]:
     """Angles (radians) from memberships: the membership-weighted average of the set peaks.
 
+    This is the centroid of singletons at the peaks (e.g. Ross, *Fuzzy Logic with Engineering
+    Applications*, 3rd ed., §4.2). For a partition of unity of triangles it is the exact inverse
+    of fuzzification on the same range, and defuzzifying onto *another* range is the linear map
+    between the two ranges.
+
     Memberships predicted by a network are not exactly a partition of unity: they are clipped
     to [0, 1] first. Where all of a row's memberships are 0 the angle is the range's middle.
 
@@ -91,6 +85,13 @@ def defuzzify(memberships: ArrayLike, lower_rad: float, upper_rad: float) -> NDA
     Returns
     -------
     ndarray (...)
+
+    >>> import numpy as np
+    >>> mu = fuzzify(np.radians(30.0), np.radians(-117.0), np.radians(117.0))
+    >>> mu.round(3).tolist()
+    [0.0, 0.0, 0.487, 0.513, 0.0]
+    >>> round(float(np.degrees(defuzzify(mu, np.radians(-117.0), np.radians(117.0)))), 6)
+    30.0
     """
     m = np.asarray(memberships, dtype=float)
     if m.ndim < 1 or m.shape[-1] < 2:

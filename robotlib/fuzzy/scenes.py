@@ -1,41 +1,9 @@
 """Robot-to-robot scenes for the fuzzy imitation (thesis §4.5, Figs. 4.9-4.10), as data.
 
-The actor stands at the world origin facing +x. The imitator stands in front of it, on the
-actor's left, facing it: its camera is at ``distance_m`` from the actor's marked shoulder, at
-``azimuth_deg`` from the actor's forward axis towards its left, and its neck tilt is chosen so
-that the camera's optical axis passes through ``aim_point_m`` (a point in the actor's body frame
-near the marked shoulder). The imitator sees the actor through its own camera (ERS-210 176x144,
-ERS-7 208x160, from the robot descriptions).
-
-Why at an angle, not straight in front: seen from straight ahead, the Aibo's rotator (J1) and
-knee (J3) swing the leg towards the camera and show little in the image. From 80° (nearly the
-side) J1 and J3 move the blobs in the image plane; on ERS-210 -> ERS-210 with oracle perception
-the knee's error was 0.07 of its range at 80° against 0.10 at 60° and 0.11 at 40°. The
-imitator stands 0.12 m higher and looks down (neck tilt about -0.4 rad): level with the leg it
-saw the abduction (J2, towards the camera) only through perspective and blob area, and J2's
-error reached 0.116 of its range on some seeds; from above, abduction moves the blobs in the
-image (worst joint over 5 seeds x 3 Aibo pairs: 0.116 level, 0.096 from above).
-
-For the Nao the Aibo stands at 45° on the Nao's front left, 0.55 m from its left shoulder and
-0.15 m higher, looking slightly down: the elbow roll bends the forearm in the horizontal plane
-when the shoulder pitch is near 0, which a camera level with the arm sees edge-on. (With oracle
-perception the elbow roll's error was 0.10 of its range from there, 0.11 from level, 0.12 from
-20°.) The Nao's shoulder marker sits inside its upper-arm cylinder and is often hidden.
-
-Both Aibo front legs carry the same three marker colours. The actor's other front leg is folded
-back behind its body (rotator -1.6 rad), where the body hides its markers from the imitator, so
-that each colour's largest blob is the marked leg's.
-
-Joint correspondence (one to one, DESIGN.md §12). Aibo -> Aibo: J1 -> J1, J2 -> J2, J3 -> J3,
-low end to low end. Nao -> Aibo, with LElbowYaw fixed at 0 (thesis §4.5):
-
-- LShoulderPitch (Table 4.3: -120..120°; negative raises the arm) -> J1 (rotator; positive
-  swings the leg forward and up), reversed: the arm raised is the leg raised;
-- LShoulderRoll (0..95°, the left arm mirrored from Table 4.3's right-arm numbers; positive
-  moves the arm out to the side) -> J2 (abductor; positive moves the leg out), same direction;
-- LElbowRoll (-90..0°; negative bends the elbow) -> J3 (knee; positive bends it), reversed.
-
-"Reversed" flips the five fuzzy sets (the actor's "low" is the imitator's "high").
+`make_scene(actor, imitator)` gives a `FuzzyScene`: who acts ("ers210", "ers7", "nao"), who
+imitates ("ers210", "ers7"), where the imitator stands and looks, and which joints correspond.
+The placements and fixed poses are data (robotlib/scenes/fuzzy.toml); why they are where they
+are is measured in the README ("The fuzzy imitation: measured figures").
 """
 
 from __future__ import annotations
@@ -62,7 +30,41 @@ AIBO_TUCKED: dict[str, float] = {k: float(v) for k, v in _DATA["aibo"]["tucked_r
 
 @dataclass(frozen=True)
 class FuzzyScene:
-    """Who acts, who imitates, where they stand, and which joints correspond."""
+    """Who acts, who imitates, where they stand, and which joints correspond.
+
+    The actor stands at the world origin facing +x. The imitator stands in front of it, on the
+    actor's left, facing it: its camera is at ``distance_m`` from the actor's marked shoulder,
+    at ``azimuth_deg`` from the actor's forward axis towards its left, and its neck tilt is
+    chosen so that the camera's optical axis passes through ``aim_point_m`` (a point in the
+    actor's body frame near the marked shoulder). The imitator sees the actor through its own
+    camera (ERS-210 176x144, ERS-7 208x160, from the robot descriptions).
+
+    An Aibo imitator stands at 80° (nearly the side: seen from straight ahead the rotator J1
+    and the knee J3 swing the leg towards the camera and show little in the image), 0.12 m
+    higher, looking down (neck tilt about -0.4 rad), so that the abduction J2 moves the blobs
+    in the image. For the Nao the Aibo stands at 45° on the Nao's front left, 0.55 m from its
+    left shoulder and 0.15 m higher, looking slightly down: the elbow roll bends the forearm in
+    the horizontal plane when the shoulder pitch is near 0, which a camera level with the arm
+    sees edge-on. The Nao's shoulder marker sits inside its upper-arm cylinder and is often
+    hidden.
+
+    Both Aibo front legs carry the same three marker colours. The actor's other front leg is
+    folded back behind its body (rotator -1.6 rad), where the body hides its markers from the
+    imitator, so that each colour's largest blob is the marked leg's.
+
+    Joint correspondence (one to one, DESIGN.md §12). Aibo -> Aibo: J1 -> J1, J2 -> J2,
+    J3 -> J3, low end to low end. Nao -> Aibo, with LElbowYaw fixed at 0 (thesis §4.5):
+
+    - LShoulderPitch (Table 4.3: -120..120°; negative raises the arm) -> J1 (rotator; positive
+      swings the leg forward and up), reversed: the arm raised is the leg raised;
+    - LShoulderRoll (0..95°, the left arm mirrored from Table 4.3's right-arm numbers; positive
+      moves the arm out to the side) -> J2 (abductor; positive moves the leg out), same
+      direction;
+    - LElbowRoll (-90..0°; negative bends the elbow) -> J3 (knee; positive bends it), reversed.
+
+    "Reversed" (``reversed_``) flips the five fuzzy sets (the actor's "low" is the imitator's
+    "high").
+    """
 
     actor: str  # robot name, e.g. "aibo-ers210", "nao"
     actor_arm: str

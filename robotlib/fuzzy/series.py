@@ -1,21 +1,8 @@
 """The time series of a fuzzy-imitation run, as a small JSON file (``series.json``).
 
-`robotlib fuzzy --out DIR` writes it beside metrics.json so that other tools (the station's
-``fuzzy`` plugin, thesis Fig. 4.11) can show the run without re-running it. Format
-``imitation.fuzzy-series/1``, angles in radians, memberships in [0, 1]::
-
-    {"format": "imitation.fuzzy-series/1", "actor": ..., "imitator": ...,
-     "labels": ["J1", "J2", "J3"], "actor_joints": [...], "imitator_joints": [...],
-     "reversed": [false, ...], "set_names": ["low", ..., "high"],
-     "actor_limits_rad": [[lo, hi], ...], "imitator_limits_rad": [[lo, hi], ...],
-     "dt_s": 0.04, "t_s": [T],
-     "actor_rad": [T][3]        the actor's mapped joints, in its own range
-     "expected_rad": [T][3]     the same mapped onto the imitator's range
-     "target_rad": [T][3]       the imitator's commands (defuzzified perceived memberships)
-     "measured_rad": [T][3]     the imitator's measured joints
-     "actor_membership": [T][3][5]      the actor's true memberships (of actor_rad)
-     "perceived_membership": [T][3][5]  the imitator's networks' estimate of them
-     "rms_fraction": {"J1": ..., ...}}
+`robotlib fuzzy --out DIR` writes it beside metrics.json (`to_series`, then ``FILE_NAME``) so
+that other tools (the station's ``fuzzy`` plugin, thesis Fig. 4.11) can show the run without
+re-running it. The format (``FORMAT``) is in `to_series`.
 """
 
 from __future__ import annotations
@@ -36,7 +23,23 @@ def _r(a: Any, digits: int = 5) -> Any:
 
 
 def to_series(result: FuzzyResult) -> dict[str, Any]:
-    """The JSON-ready time series of a run (module docstring)."""
+    """The JSON-ready time series of a run.
+
+    Format ``imitation.fuzzy-series/1``, angles in radians, memberships in [0, 1]::
+
+        {"format": "imitation.fuzzy-series/1", "actor": ..., "imitator": ...,
+         "labels": ["J1", "J2", "J3"], "actor_joints": [...], "imitator_joints": [...],
+         "reversed": [false, ...], "set_names": ["low", ..., "high"],
+         "actor_limits_rad": [[lo, hi], ...], "imitator_limits_rad": [[lo, hi], ...],
+         "dt_s": 0.04, "t_s": [T],
+         "actor_rad": [T][3]        the actor's mapped joints, in its own range
+         "expected_rad": [T][3]     the same mapped onto the imitator's range
+         "target_rad": [T][3]       the imitator's commands (defuzzified perceived memberships)
+         "measured_rad": [T][3]     the imitator's measured joints
+         "actor_membership": [T][3][5]      the actor's true memberships (of actor_rad)
+         "perceived_membership": [T][3][5]  the imitator's networks' estimate of them
+         "rms_fraction": {"J1": ..., ...}}
+    """
     sc = result.scene
     n = len(sc.actor_joints)
     actor = np.asarray(result.actor_q_rad)[:, :n]

@@ -1,17 +1,12 @@
 """Imitating the goal: the path and figure levels of DESIGN.md §14.
 
 From a demonstrator's hand path (the wrist relative to the shoulder, body frame, metres):
-
-- `find_drawing` finds the drawing part: the rise from rest, pauses and the return removed, by
-  explaining the path as approach + figure + retreat at the least description length;
-- `fit_plane` fits the drawing plane to it; `DrawingPlane.project` / `lift` map to (u, v) and
-  back;
-- `recognise_path` / `recognise_strokes` recognise a drawing geometrically (line, circle,
-  triangle, square, cross, wave or other) and give the clean figure to draw;
-- `place_in_region` scales and centres strokes in a region of a robot's board;
-- `read_gesture` does the first three in order.
-
-`robotlib.gesture.evaluate` measures all this on UTD-MHAD clips and on scripted figures.
+`find_drawing` finds the drawing part (the rise from rest, pauses and the return removed);
+`fit_plane` fits the drawing plane to it (`DrawingPlane.project` / `lift` map to (u, v) and
+back); `recognise_path` / `recognise_strokes` recognise a drawing geometrically (line, circle,
+triangle, square, cross, wave or other) and give the clean figure to draw; `place_in_region`
+scales and centres strokes in a region of a robot's board; `read_gesture` does the first three
+in order. `robotlib.gesture.evaluate` measures all this on UTD-MHAD clips and scripted figures.
 """
 
 from robotlib.gesture.clean import clean_strokes, densify, ellipse_points

@@ -1,17 +1,10 @@
 """Measure the goal levels: recognition of real demonstrations and of scripted figures.
 
-- `evaluate_clips`: UTD-MHAD clips (TRC) -> per clip the expected figure, the recognised kind,
-  direction and corners, and the drawing part's frames; optionally with Gaussian direction noise
-  on each arm segment per frame, as perception adds (DESIGN.md §4), and at a chosen sampling
-  phase;
-- `phase_sweep`: the same clips at evenly spaced sampling phases. Where a camera's frames fall in
-  a recording is chance, and a swipe lasts three frames at 15 fps, so one reading per clip can
-  be right or wrong by luck: the sweep shows how many of a clip's phases are read right.
-- `evaluate_scripted`: scripted figures from rest (`robotlib.motion.figures`) -> the drawing
-  part against the true first and last frame, and the figure against what was scripted.
-
-Run as ``python -m robotlib.gesture.evaluate [--data DIR] [--noise DEG] [--phases N]`` to print
-the tables.
+`evaluate_clips` reads UTD-MHAD clips (TRC), optionally with perception's direction noise;
+`phase_sweep` reads them at evenly spaced sampling phases; `evaluate_scripted` reads the
+scripted figures from rest (`robotlib.motion.figures`) against their truth. Run as
+``python -m robotlib.gesture.evaluate [--data DIR] [--noise DEG] [--phases N]`` to print the
+tables.
 """
 
 from __future__ import annotations
@@ -126,6 +119,10 @@ def evaluate_clips(paths: Iterable[str | Path], *, fps: float = 15.0, noise_deg:
                    ) -> list[ClipResult]:
     """Read each UTD-MHAD clip (TRC) at ``fps`` and recognise its figure.
 
+    Per clip: the expected figure, the recognised kind, direction and corners, and the drawing
+    part's frames; with ``noise_deg``, Gaussian direction noise on each arm segment per frame,
+    as perception adds (DESIGN.md §4).
+
     Parameters
     ----------
     paths : clip files named like ``a9_s1_t2.trc``.
@@ -173,7 +170,12 @@ class PhaseSweep:
 def phase_sweep(paths: Sequence[str | Path], phases: int = 8, *, fps: float = 15.0,
                 frame: str = "world") -> list[PhaseSweep]:
     """Each clip read at the sampling phases 0, 1/phases, ..., (phases - 1)/phases of a frame
-    (`evaluate_clips` at each phase)."""
+    (`evaluate_clips` at each phase).
+
+    Where a camera's frames fall in a recording is chance, and a swipe lasts three frames at
+    15 fps, so one reading per clip can be right or wrong by luck: the sweep shows how many of
+    a clip's phases are read right.
+    """
     if int(phases) != phases or phases < 1:
         raise BadInput(f"phases must be a positive integer, got {phases}")
     by_phase = [evaluate_clips(paths, fps=fps, phase=k / phases, frame=frame)
@@ -184,7 +186,9 @@ def phase_sweep(paths: Sequence[str | Path], phases: int = 8, *, fps: float = 15
 
 def evaluate_scripted(kinds: Sequence[str] = FIGURES, *, fps: float = 15.0,
                       speed_m_s: float | None = None) -> list[ScriptedResult]:
-    """Each scripted figure from rest, read like a demonstration (the puppet's own lengths)."""
+    """Each scripted figure from rest, read like a demonstration (the puppet's own lengths):
+    the drawing part against the true first and last frame, and the figure against what was
+    scripted."""
     out = []
     for k in kinds:
         spec = FigureSpec(k, from_rest=True, speed_m_s=speed_m_s)

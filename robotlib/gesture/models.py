@@ -1,20 +1,10 @@
 """The figure models and their description lengths (the explained-path score).
 
-Every hypothesis "points a..b of the path are figure X" gets a cost in metres of path, a
-description length in the spirit of Rissanen's minimum description length (Rissanen 1978,
-"Modeling by shortest data description", Automatica 14):
-
-- path the figure does not explain costs its length (robust residuals, `pieces`);
-- figure the path does not cover costs its length (a circle drawn three quarters round, a
-  triangle whose last side is missing): so closure needs no threshold of its own;
-- each parameter costs one tolerance (`PARAM_PRICE_TAUS`): a line has 4 (two end points), an
-  ellipse 6 (centre, axes, rotation, start), a k-gon 2k, a cross 8, a wave 4 + one per extra
-  sweep (or two per turning point when each sweep has its own line);
-- what lies outside a..b costs whatever the caller says (the approach and the retreat as reaches
-  in `segment`; nothing, or forbidden, when a whole path is recognised).
-
-The cheapest hypothesis wins. No model is trained: the constants below are geometric and each
-has a physical reading.
+Every hypothesis "points a..b of the path are figure X" (`Hypothesis`) gets a cost in metres
+of path, a description length in the spirit of Rissanen's minimum description length
+(Rissanen 1978, "Modeling by shortest data description", Automatica 14); the cheapest
+hypothesis wins. No model is trained: the constants below are geometric and each has a
+physical reading.
 """
 
 from __future__ import annotations
@@ -123,6 +113,18 @@ _POLYGON_CANDIDATES = 12  # the cheapest chains per polygon model that are check
 @dataclass(frozen=True, eq=False)
 class Hypothesis:
     """One explanation of points first..last of a path as a figure.
+
+    Its ``cost_m`` adds up:
+
+    - path the figure does not explain costs its length (robust residuals, `pieces`);
+    - figure the path does not cover costs its length (a circle drawn three quarters round, a
+      triangle whose last side is missing): so closure needs no threshold of its own;
+    - each parameter costs one tolerance (`PARAM_PRICE_TAUS`): a line has 4 (two end points),
+      an ellipse 6 (centre, axes, rotation, start), a k-gon 2k, a cross 8, a wave 4 + one per
+      extra sweep (or two per turning point when each sweep has its own line);
+    - what lies outside first..last costs whatever the caller says (`Context.outside`: the
+      approach and the retreat as reaches in `segment`; nothing, or forbidden, when a whole
+      path is recognised).
 
     Attributes
     ----------

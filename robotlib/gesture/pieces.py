@@ -2,22 +2,9 @@
 
 This is the explained-path measure that segmentation and recognition share. A path is N points
 q (N, 2) on the drawing plane, with their distances from the plane (N,) and the length of each
-step (N - 1,). For every piece (i, j), i < j, of consecutive points:
-
-- the total-least-squares line of points i..j (each point weighted by the path length it
-  stands for, so that a pause does not pull the line), and the circular arc of least algebraic
-  error (Kasa 1976) when an arc is allowed;
-- the piece's **cost** in metres: each step of the path costs its length times a robust
-  residual rho = min((r / tau)^2 + (depth / tau_depth)^2, 1), so a well-fitting step costs
-  nothing and a step the piece does not explain costs its length; travel along the piece
-  beyond its own length (going back and forth along it) is not explained either. Travel is
-  measured along the piece, so that jitter across it does not count as going back and forth.
-  A hand path's straight piece may also bow back out of the plane as a swing of the arm about
-  the shoulder does (`_swing_depth`): a wide swipe's ends come back towards the body.
-
-A chain of k consecutive pieces (a polyline with free corners) from a to b is found for all
-(a, b) at once by dynamic programming (Bellman 1961, "On the approximation of curves by line
-segments using dynamic programming").
+step (N - 1,) (`PathMeasure`). `piece_tables` fits and prices every piece (i, j) of
+consecutive points; `chain_costs` / `chain_breaks` find the cheapest chain of k pieces (a
+polyline with free corners) from a to b, for every (a, b).
 """
 
 from __future__ import annotations
@@ -108,6 +95,20 @@ def point_weights(q: NDArray[np.float64]) -> NDArray[np.float64]:
 def piece_tables(m: PathMeasure, max_arc_turn_rad: float = 0.0, arc_price_m: float = 0.0
                  ) -> PieceTables:
     """Fit every piece of the path (O(N^3) time, O(N^2) memory).
+
+    For every piece (i, j), i < j, of consecutive points:
+
+    - the total-least-squares line of points i..j (each point weighted by the path length it
+      stands for, so that a pause does not pull the line), and the circular arc of least
+      algebraic error (Kasa 1976) when an arc is allowed;
+    - the piece's **cost** in metres: each step of the path costs its length times a robust
+      residual rho = min((r / tau)^2 + (depth / tau_depth)^2, 1), so a well-fitting step costs
+      nothing and a step the piece does not explain costs its length; travel along the piece
+      beyond its own length (going back and forth along it) is not explained either. Travel is
+      measured along the piece, so that jitter across it does not count as going back and
+      forth. A hand path's straight piece may also bow back out of the plane as a swing of the
+      arm about the shoulder does (`_swing_depth`): a wide swipe's ends come back towards the
+      body.
 
     Parameters
     ----------
@@ -250,6 +251,9 @@ def _arc_cost(m: PathMeasure, q: NDArray[np.float64], k: NDArray[np.intp], i: in
 def chain_costs(cost: NDArray[np.float64], pieces: int
                 ) -> tuple[NDArray[np.float64], list[NDArray[np.intp]]]:
     """Cheapest chain of ``pieces`` consecutive pieces from a to b, for every (a, b).
+
+    Dynamic programming over the piece costs (Bellman 1961, "On the approximation of curves by
+    line segments using dynamic programming").
 
     Returns
     -------

@@ -1,25 +1,9 @@
 """The demonstrator's drawing plane, fitted to a hand path (DESIGN.md §14, path level).
 
-The plane is the least-squares plane of the points (principal component analysis: its normal
-is the direction of least spread), oriented to face away from the demonstrator (normal towards
-+x of the body frame). Its in-plane axes are v, the in-plane direction closest to up (+z), and
-u = normal x v, which is the demonstrator's right when the plane faces forward (u = -y for the
-frontal plane), so that (u, v) are the board coordinates of DESIGN.md §4.
-
-A line-like path (its second principal spread small against the first) leaves the plane's tilt
-about the line undefined: the data say nothing about it. Then the plane is the one that contains
-the line and is closest to frontal (its normal is +x with the line's component removed).
-
-A figure drawn in the air is not flat either: the hand moves on a sphere about the shoulder, so
-a swipe is an arc that bows towards the body, and its own plane is nearly horizontal. The fit
-therefore carries a frontal prior: it minimises n'Sn + lambda (1 - (n.x)^2) over unit normals n
-(S the points' scatter), the least-squares criterion plus a price for tilting away from frontal,
-with lambda the square of the depth wobble expected of a flat figure (``depth_tolerance_m``):
-tilting is worth it only where it removes more out-of-plane spread than that. The minimiser is
-the eigenvector of S - lambda x x' with the smallest eigenvalue.
-
-Reference: the plane of least squares is the classical total-least-squares fit (Pearson 1901,
-"On lines and planes of closest fit to systems of points in space").
+`fit_plane` fits a `DrawingPlane` to a hand path (least squares with a frontal prior; a
+line-like path gets the frontal-most plane that contains it); `DrawingPlane.project` / `lift`
+map body-frame points to board coordinates (u, v) and back; `frontal_plane` and
+`plane_with_normal` build a plane directly.
 """
 
 from __future__ import annotations
@@ -51,6 +35,11 @@ def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
 @dataclass(frozen=True, eq=False)
 class DrawingPlane:
     """A drawing plane in the body frame (x forward, y left, z up), metres.
+
+    Oriented to face away from the demonstrator (normal towards +x of the body frame). Its
+    in-plane axes are v, the in-plane direction closest to up (+z), and u = normal x v, which is
+    the demonstrator's right when the plane faces forward (u = -y for the frontal plane), so
+    that (u, v) are the board coordinates of DESIGN.md §4.
 
     Attributes
     ----------
@@ -135,6 +124,24 @@ def per_point(values: ArrayLike | None, n: int, fill: float, what: str) -> NDArr
 def fit_plane(points_m: ArrayLike, weights: ArrayLike | None = None,
               depth_tolerance_m: float | None = None) -> DrawingPlane:
     """Fit the drawing plane to points (N, 3) of a hand path (body frame, metres).
+
+    The plane is the least-squares plane of the points (principal component analysis: its
+    normal is the direction of least spread; the classical total-least-squares fit, Pearson
+    1901, "On lines and planes of closest fit to systems of points in space").
+
+    A line-like path (its second principal spread small against the first,
+    `LINE_SPREAD_RATIO`) leaves the plane's tilt about the line undefined: the data say nothing
+    about it. Then the plane is the one that contains the line and is closest to frontal (its
+    normal is +x with the line's component removed).
+
+    A figure drawn in the air is not flat either: the hand moves on a sphere about the
+    shoulder, so a swipe is an arc that bows towards the body, and its own plane is nearly
+    horizontal. The fit therefore carries a frontal prior: it minimises
+    n'Sn + lambda (1 - (n.x)^2) over unit normals n (S the points' scatter), the least-squares
+    criterion plus a price for tilting away from frontal, with lambda the square of the depth
+    wobble expected of a flat figure (``depth_tolerance_m``): tilting is worth it only where it
+    removes more out-of-plane spread than that. The minimiser is the eigenvector of
+    S - lambda x x' with the smallest eigenvalue.
 
     Parameters
     ----------

@@ -1,17 +1,9 @@
 """The approach and the retreat: how much of a hand path a simple reach explains.
 
-A person raises the arm from rest to the figure's start and lets it fall back at the end. Such
-a reach swings the arm about the shoulder: the hand travels along (close to) a great circle of
-the sphere about the shoulder, while the arm's extension changes smoothly. So a reach from
-point i to point j (relative to the shoulder) needs at least
-
-    L_geo = sqrt((r_mean * angle)^2 + (r_j - r_i)^2)
-
-of path, with ``angle`` between the two hand directions. The reach's cost is the path it takes
-beyond that (a detour, a second movement, a part of the figure), plus a small price per metre,
-``REACH_PRICE``: a reach is a weak explanation, so a figure that fits the same path is preferred.
-Measured on the UTD-MHAD returns, a straight-line model overcharges a natural arm drop by 20-30%
-of its length; the great-circle model by 2-3%.
+A person raises the arm from rest to the figure's start and lets it fall back at the end.
+`reach_cost` prices explaining a stretch of the path as one such reach (a swing along a great
+circle about the shoulder, `sphere_arc_length`); `move_cost` prices a pen-up move between two
+strokes the same way.
 """
 
 from __future__ import annotations
@@ -51,6 +43,18 @@ def reach_cost(points_m: NDArray[np.float64], arc_length_m: NDArray[np.float64],
                first: ArrayLike, last: ArrayLike, price: float = REACH_PRICE,
                sphere_length_m: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """Cost (metres) of explaining the path from ``first`` to ``last`` as one reach.
+
+    A reach swings the arm about the shoulder: the hand travels along (close to) a great circle
+    of the sphere about the shoulder, while the arm's extension changes smoothly. So a reach
+    from point i to point j (relative to the shoulder) needs at least
+
+        L_geo = sqrt((r_mean * angle)^2 + (r_j - r_i)^2)
+
+    of path, with ``angle`` between the two hand directions. The reach's cost is the path it
+    takes beyond that (a detour, a second movement, a part of the figure), plus ``price`` per
+    metre (`REACH_PRICE`): a reach is a weak explanation, so a figure that fits the same path
+    is preferred. Why a great circle and not a straight line: README, "Measured figures behind
+    the modules".
 
     Parameters
     ----------

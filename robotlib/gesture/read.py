@@ -1,20 +1,13 @@
 """Read a demonstration at the path and figure levels: drawing part, plane, figure.
 
-The steps of DESIGN.md §14 in order, each a pure function of the one before:
+The steps of DESIGN.md §14 in order, each a pure function of the one before (`read_gesture`):
 
     hand path (N, 3) --find_drawing--> drawing part (first, last)
                      --fit_plane-----> drawing plane (fitted to the drawing part only)
                      --project-------> the part's path on the plane (u, v)
                      --recognise-----> the figure and its clean strokes
 
-The search for the drawing part already weighed every figure model against the approach and the
-retreat; that choice is kept, and the figure of that kind is fitted again on the drawing plane.
-Where it explains too little there (the part's ends trimmed, the plane tilted a little), it is
-fitted on the plane the search saw it in, the frontal plane. Where that fails too, the search's
-own fit stands: it is the figure that explained the path best, fitted to the span it explained
-(trimming a pause or a reach's tail off the part's ends can open a closed figure's last corner,
-and the refit judges the trimmed part with its own tolerance); only if that explains too little
-(`models.MIN_EXPLAINED`) is the drawing ``other``.
+`hand_path` makes the hand path from arm directions; `pen_down_strokes` gives the strokes.
 """
 
 from __future__ import annotations
@@ -44,6 +37,16 @@ def hand_path(upper: ArrayLike, lower: ArrayLike, lengths_m: tuple[float, float]
 
 def read_gesture(path_m: ArrayLike, in_air: bool = False) -> GestureReading:
     """Find, place and recognise the figure in a demonstration's hand path.
+
+    The search for the drawing part already weighed every figure model against the approach
+    and the retreat; that choice is kept, and the figure of that kind is fitted again on the
+    drawing plane. Where it explains too little there (the part's ends trimmed, the plane tilted
+    a little), it is fitted on the plane the search saw it in, the frontal plane. Where that
+    fails too, the search's own fit stands: it is the figure that explained the path best,
+    fitted to the span it explained (trimming a pause or a reach's tail off the part's ends can
+    open a closed figure's last corner, and the refit judges the trimmed part with its own
+    tolerance); only if that explains too little (`models.MIN_EXPLAINED`) is the drawing
+    ``other``.
 
     Parameters
     ----------

@@ -1,35 +1,11 @@
 """Find the drawing part of a gesture: the part of the hand path that a figure explains.
 
-A demonstration starts and ends with the arm hanging. The path is explained as three parts:
-an **approach** (a reach from the start of the path to the figure's first point), the
-**figure** (points first..last, one of the models of `models`, or `other`), and a **retreat**
-(a reach from the figure's last point to the end). Every split (first, last) and every model is
-tried, and the split and model of least description length win (`models`, `reach`). In the
-UTD-MHAD clips the rise and the return are long strokes that overlap the figure (a circle's
-rise runs through its middle; a swipe is the top of a loop whose sides are the rise and the
-return, DESIGN.md §14). They are told apart by what explains them, not by height or forwardness:
-
-- a reach is cheap only where the hand swings along a great circle about the shoulder, so it
-  cannot take a figure's corner or loop;
-- the figure lies in the drawing plane, and the path is measured there: in-plane residuals and
-  distance from the plane (the hanging arm is far behind the plane);
-- a closed figure must close, so the loop rise-swipe-return is no triangle: its corner at rest
-  lies far behind the plane.
-
-A reach is a move between rest and the drawing, so a path that begins where the hand draws (in
-the front half of its forward range, `where_drawn`) has no approach, and one that ends there no
-retreat: the figure runs to that end. A scripted figure without its rise from rest is such a
-path (its hand is read from the figure's first frame, after the registration and the turn to
-it): every straight stroke is a great circle about the shoulder, and as a reach its first and
-last sides would be nearly free (a triangle was read as its base, a cross as its pen-up move).
-The hand at rest, hanging or held out to the side as at registration, is in the back half.
-
-The search is measured in the demonstrator's frontal plane at the drawing's depth (the robot's
-view from behind); `fit_plane` then fits the actual drawing plane to the part found. The
-tolerance follows the figure's size, so the search is repeated with the tolerance of the part
-it found, and for a figure that spans a plane (`PLANE_KINDS`) in the plane fitted to that
-part, until the part stops changing. Long paths are searched at a reduced rate and the two
-boundaries are then refined at the full rate.
+A demonstration starts and ends with the arm hanging. `find_drawing` explains the path as an
+**approach** (a reach from rest to the figure's first point), the **figure** (points
+first..last, one of the models of `models`, or `other`) and a **retreat** (a reach back to
+rest), and keeps the split and model of least description length (`models`, `reach`);
+`search_drawing` also gives the search's own figure. `prepare_path`, `where_drawn`,
+`drawing_depth` and `swing_radius` are the measures it uses.
 """
 
 from __future__ import annotations
@@ -217,6 +193,35 @@ def _trim_pauses(points: NDArray[np.float64], first: int, last: int) -> tuple[in
 
 def find_drawing(path_m: ArrayLike, in_air: bool = False) -> DrawingPart:
     """Find the drawing part of a demonstration's hand path.
+
+    Every split (first, last) and every model is tried, and the split and model of least
+    description length win. In the UTD-MHAD clips the rise and the return are long strokes that
+    overlap the figure (a circle's rise runs through its middle; a swipe is the top of a loop
+    whose sides are the rise and the return, DESIGN.md §14). They are told apart by what
+    explains them, not by height or forwardness:
+
+    - a reach is cheap only where the hand swings along a great circle about the shoulder, so
+      it cannot take a figure's corner or loop;
+    - the figure lies in the drawing plane, and the path is measured there: in-plane residuals
+      and distance from the plane (the hanging arm is far behind the plane);
+    - a closed figure must close, so the loop rise-swipe-return is no triangle: its corner at
+      rest lies far behind the plane.
+
+    A reach is a move between rest and the drawing, so a path that begins where the hand draws
+    (in the front half of its forward range, `where_drawn`) has no approach, and one that ends
+    there no retreat: the figure runs to that end. A scripted figure without its rise from rest
+    is such a path (its hand is read from the figure's first frame, after the registration and
+    the turn to it): every straight stroke is a great circle about the shoulder, and as a reach
+    its first and last sides would be nearly free (a triangle was read as its base, a cross as
+    its pen-up move). The hand at rest, hanging or held out to the side as at registration, is
+    in the back half.
+
+    The search is measured in the demonstrator's frontal plane at the drawing's depth (the
+    robot's view from behind); `fit_plane` then fits the actual drawing plane to the part found.
+    The tolerance follows the figure's size, so the search is repeated with the tolerance of
+    the part it found (`SEARCH_PASSES`), and for a figure that spans a plane (`PLANE_KINDS`) in
+    the plane fitted to that part, until the part stops changing. Long paths are searched at a
+    reduced rate (`MAX_SEARCH_POINTS`) and the two boundaries are then refined at the full rate.
 
     Parameters
     ----------

@@ -1,26 +1,12 @@
 """The live job on a robot through NAOqi (DESIGN.md §17): `imitate --robot-url` and `record
 --robot-url`.
 
-    connect (a URL that does not answer: BadInput within 5 s) -> the arm's limits
-    -> watch: the top camera subscribed; each frame perceived as it arrives (steps 2-5 of
-       `robotlib.pipeline.watch.perceive`), logged with the robot's timestamps; the registration
-       first (the first `REGISTRATION_FRAMES`, the arm stretched out, as in the offline job);
-       the end found online: the arm back at rest for `REST_HOLD_S` after it moved (or
-       ``--duration``); unsubscribed
-    -> steps 6-11 of the offline job (`robotlib.pipeline.job.finish`) with the arm driven
-       through `robotlib.backends.naoqi_client.NaoqiBackend`.
-
-The demonstration's frames are numbered by the robot's timestamps, so that a frame the camera
-link dropped is counted (``robot.camera.frames_lost``) and perceived as lost in its place. Where
-the robot is the simulated one (`robotlib naoqi-sim`), its ALMemory gives what a robot cannot:
-each frame's ground truth and phase (so that the perception and the drawing are measured as
-in the offline job), and the pen's ink (``drawing.source`` "ink"); on a real robot the drawing
-is the measured joints' forward model and no perception error is measured.
-
-A lost connection ends the job with `RobotLost` (exit 1): the perception log written so far
-is kept beside the output folder (``OUT-perception.mcap.partial``, every closed chunk
-readable: `robotlib log recover`). Ctrl-C and SIGTERM stop the arm, rest it and give its
-stiffness back as it was found (`NaoqiBackend`), and unsubscribe the camera.
+`imitate_live` watches a demonstration through the robot's top camera (`watch_live`, each
+frame perceived as it arrives, its end found online by `EndFinder`), then runs the rest of the
+offline job with the arm driven through `robotlib.backends.naoqi_client.NaoqiBackend`;
+`record_live` only watches and logs; `dry_run` connects and moves nothing. A lost connection
+is `RobotLost` (exit 1), with the perception log so far kept; Ctrl-C and SIGTERM stop and rest
+the arm.
 """
 
 from __future__ import annotations
@@ -135,8 +121,12 @@ def at_rest(stick: NDArray[np.float64]) -> bool:
 
 
 class EndFinder:
-    """Whether a perceived frame ends the demonstration (see the module doc); ``end``: the
-    number of frames that make it (the rest run that ended it left out)."""
+    """Whether a perceived frame ends the demonstration; ``end``: the number of frames that
+    make it (the rest run that ended it left out).
+
+    The end is the arm back at rest (`at_rest`) for `REST_HOLD_S` after it moved, or
+    ``duration_s`` (``--duration``) when given.
+    """
 
     def __init__(self, counts: LiveCamera, duration_s: float | None) -> None:
         self.counts, self.duration_s = counts, duration_s
@@ -302,8 +292,30 @@ def imitate_live(config: ImitationConfig, out: Path, options: LiveOptions,
                  write_log: bool = True, force: bool = False, hooks: Hooks = NO_HOOKS
                  ) -> dict[str, Any]:
     """`robotlib imitate --robot-url`: watch live, imitate on the robot, write the results to
-    ``out`` as the offline job does (see the module doc): a folder holding a previous run's
-    files is refused before the robot is touched unless ``force``."""
+    ``out`` as the offline job does: a folder holding a previous run's files is refused before
+    the robot is touched unless ``force``.
+
+        connect (a URL that does not answer: BadInput within 5 s) -> the arm's limits
+        -> watch: the top camera subscribed; each frame perceived as it arrives (steps 2-5 of
+           `robotlib.pipeline.watch.perceive`), logged with the robot's timestamps; the
+           registration first (the first `REGISTRATION_FRAMES`, the arm stretched out, as in
+           the offline job); the end found online (`EndFinder`); unsubscribed
+        -> steps 6-11 of the offline job (`robotlib.pipeline.job.finish`) with the arm driven
+           through `robotlib.backends.naoqi_client.NaoqiBackend`.
+
+    The demonstration's frames are numbered by the robot's timestamps, so that a frame the
+    camera link dropped is counted (``robot.camera.frames_lost``) and perceived as lost in its
+    place. Where the robot is the simulated one (`robotlib naoqi-sim`), its ALMemory gives what
+    a robot cannot: each frame's ground truth and phase (so that the perception and the drawing
+    are measured as in the offline job), and the pen's ink (``drawing.source`` "ink"); on a
+    real robot the drawing is the measured joints' forward model and no perception error is
+    measured.
+
+    A lost connection ends the job with `RobotLost` (exit 1): the perception log written so far
+    is kept beside the output folder (``OUT-perception.mcap.partial``, every closed chunk
+    readable: `robotlib log recover`). Ctrl-C and SIGTERM stop the arm, rest it and give its
+    stiffness back as it was found (`NaoqiBackend`), and unsubscribe the camera.
+    """
     config.check_files(motion=False)  # the robot's camera watches: --figure or --motion only
     # names what is demonstrated (the level's defaults, the truth the metrics compare with)
     out = check_output_folder(Path(out), IMITATE_OUTPUTS, force=force)

@@ -3,20 +3,7 @@
 
 Requires: the perception, the joint trajectories (inverse models and closed form), the targets,
 the execution and the drawing of a run, and its demonstration's ground truth where there is
-some. Provides: `Metrics`, whose `to_json` is metrics.json.
-
-- ``perception.stick_error_deg``: the perceived stick figures against the true ones, per segment
-  and overall, mean and RMS of the angle between direction vectors, over the demonstration
-  frames with a figure;
-- ``reproduction.stick_error_deg``: the robot's executed figures (the forward model on the
-  joints it reached at each target) against the true figures of the targets' frames;
-- ``drawing``: `robotlib.pipeline.drawing.Drawing`;
-- ``inverse.joint_error_deg``: the chosen inverse model against the closed form on the same
-  figures;
-- ``execution``: how the joints tracked the controller (`TrackingErrors`), and the arm's
-  collisions (`CollisionTrace.summary`: contacts of its links, other than the pen's tip on the
-  board, with the board or its own body; null on a backend without contact);
-- ``timing``: per-stage cost.
+some. Provides: `Metrics`, whose `to_json` is metrics.json; its parts are listed there.
 """
 
 from __future__ import annotations
@@ -161,7 +148,21 @@ BOARD_RULES = {
 
 @dataclass(frozen=True)
 class Metrics:
-    """metrics.json (see the module doc)."""
+    """metrics.json.
+
+    - ``perception.stick_error_deg``: the perceived stick figures against the true ones, per
+      segment and overall, mean and RMS of the angle between direction vectors, over the
+      demonstration frames with a figure;
+    - ``reproduction.stick_error_deg``: the robot's executed figures (the forward model on the
+      joints it reached at each target) against the true figures of the targets' frames;
+    - ``drawing``: `robotlib.pipeline.drawing.Drawing`;
+    - ``inverse.joint_error_deg``: the chosen inverse model against the closed form on the same
+      figures;
+    - ``execution``: how the joints tracked the controller (`TrackingErrors`), and the arm's
+      collisions (`CollisionTrace.summary`: contacts of its links, other than the pen's tip on
+      the board, with the board or its own body; null on a backend without contact);
+    - ``timing``: per-stage cost.
+    """
 
     config: dict[str, Any]
     frames: FrameCounts

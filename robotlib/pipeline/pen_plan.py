@@ -2,17 +2,9 @@
 
 Requires: the strokes to draw (board u, v, metres, each (K, 2), in drawing order), the robot's
 arm and pen, the `BoardPose` of its board.
-Provides: a `PenPlan`: joint targets that lift the pen to each stroke's start, press it onto the
-board, trace the stroke, and lift it again; as `Targets` for the executor (step 9).
-
-Every target is a board point and a height off the board (0: pressing, the spring half
-compressed, as `robotlib.pipeline.board` defines contact); its joints come from
-`robotlib.pipeline.pen_reach.pen_ik`, each solve starting from the previous target's joints, so the
-whole plan is one smooth joint path. Targets are ``TRACE_STEP_M`` apart along a stroke (the
-executor goes from target to target, so the spacing is how finely the ink follows the stroke),
-``DESCENT_STEPS`` take the pen down and up, and a pen-up move between strokes runs at
-``LIFT_M`` above the board. A lifted pen's spring is free, so its tip stands ``travel / 2``
-nearer the board than the pressed contact point: ``LIFT_M`` leaves ``CLEARANCE_M`` of air.
+Provides: `plan_pen`, a `PenPlan`: joint targets that lift the pen to each stroke's start,
+press it onto the board, trace the stroke, and lift it again; as `Targets` for the executor
+(step 9). `pen_path` is the plan's board points and heights, before the joints.
 """
 
 from __future__ import annotations
@@ -75,9 +67,16 @@ def check_strokes(strokes: Sequence[ArrayLike]) -> list[NDArray[np.float64]]:
 def pen_path(strokes: Sequence[ArrayLike], lift_m: float
              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64],
                         NDArray[np.bool_]]:
-    """The pen's board points, heights and stroke indices for the strokes in order (see the
-    module doc): down onto each start, along the stroke, up, across to the next; and which
-    points go down or up (they share their board point with the stroke's first or last)."""
+    """The pen's board points, heights and stroke indices for the strokes in order: down onto
+    each start, along the stroke, up, across to the next; and which points go down or up (they
+    share their board point with the stroke's first or last).
+
+    Every target is a board point and a height off the board (0: pressing, the spring half
+    compressed, as `robotlib.pipeline.board` defines contact). Targets are ``TRACE_STEP_M``
+    apart along a stroke (the executor goes from target to target, so the spacing is how
+    finely the ink follows the stroke), ``DESCENT_STEPS`` take the pen down and up, and a
+    pen-up move between strokes runs at ``lift_m`` (`lift_height`) above the board.
+    """
     uv: list[NDArray[np.float64]] = []
     lift: list[NDArray[np.float64]] = []
     which: list[NDArray[np.int64]] = []
@@ -105,7 +104,9 @@ def pen_path(strokes: Sequence[ArrayLike], lift_m: float
 
 
 def lift_height(arm: Arm) -> float:
-    """How far off the board (m) the pen's contact point moves between strokes."""
+    """How far off the board (m) the pen's contact point moves between strokes. A lifted pen's
+    spring is free, so its tip stands ``travel / 2`` nearer the board than the pressed contact
+    point: the lift is that plus ``CLEARANCE_M`` of air."""
     pen = arm.robot.description.pen
     if pen is None:
         raise BadInput(f"{arm.robot.name} holds no pen: it cannot draw on a board")
@@ -114,7 +115,9 @@ def lift_height(arm: Arm) -> float:
 
 def plan_pen(arm: Arm, board: BoardPose, strokes: Sequence[ArrayLike],
              q0: NDArray[np.float64] | None = None) -> PenPlan:
-    """The pen's targets for the strokes on the board (see the module doc)."""
+    """The pen's targets for the strokes on the board (`pen_path`): each target's joints come
+    from `robotlib.pipeline.pen_reach.pen_ik`, each solve starting from the previous target's
+    joints (the first from ``q0``), so the whole plan is one smooth joint path."""
     uv, lift, which, down_or_up = pen_path(strokes, lift_height(arm))
     # down and up along the pen's line (robotlib.pipeline.pen_reach.pen_ik): the ink starts and
     # ends where planned

@@ -3,21 +3,8 @@ figure levels, DESIGN.md §14).
 
 Requires: the robot's arm and pen (its description), a `BoardPose`.
 Provides: `pen_ik`, the joints that put the pen's tip on board points; `comfortable_region`,
-the rectangle of the board the pen reaches comfortably.
-
-**Pen-tip inverse kinematics** is numerical: for each board point, the joints minimise (scipy's
-bounded least squares, trust-region reflective) the distance from the tip's contact point, the
-spring half compressed, to the point (weight 1 per mm), plus a weak pull of the pen towards the
-board's normal (the pen meets the board squarely) and of the joints towards the previous
-point's (a smooth trace), within the joint limits less a margin. A point is reached when the
-contact point lies within ``REACH_TOLERANCE_M`` of it. The four arm joints against three
-coordinates leave one freedom, the elbow's swivel, which the two pulls fix.
-
-**The comfortable region** is the largest axis-aligned rectangle of board cells (a grid at
-``GRID_STEP_M``) that the pen all reaches, ``LIMIT_MARGIN_DEG`` inside every joint limit, with
-the pen within ``MAX_TILT_DEG`` of the normal: a cell is reached when some vector of a dense
-grid of the joint space puts the pen's contact point on the board there. A figure is scaled
-and placed into the rectangle.
+the rectangle of the board the pen reaches comfortably, into which a figure is scaled and
+placed; `search_board`, where to stand the board.
 """
 
 from __future__ import annotations
@@ -73,6 +60,14 @@ def pen_ik(arm: Arm, board: BoardPose, uv_m: NDArray[np.float64],
            along_axis: ArrayLike = False) -> PenSolution:
     """Joints that put the pen's contact point on each board point in turn, each solve starting
     from the previous one (or ``q0``).
+
+    The inverse kinematics is numerical: for each board point, the joints minimise (scipy's
+    bounded least squares, trust-region reflective) the distance from the tip's contact point,
+    the spring half compressed, to the point (weight 1 per mm), plus a weak pull of the pen
+    towards the board's normal (the pen meets the board squarely) and of the joints towards the
+    previous point's (a smooth trace), within the joint limits less a margin. A point is
+    reached when the contact point lies within ``REACH_TOLERANCE_M`` of it. The four arm joints
+    against three coordinates leave one freedom, the elbow's swivel, which the two pulls fix.
 
     ``lift_m`` (one value or one per point) > 0 holds the contact point that far off the board:
     along the board's normal, or, where ``along_axis``, along the line of the pen pressing on
@@ -172,8 +167,14 @@ def _largest_rectangle(ok: NDArray[np.bool_]) -> tuple[int, int, int, int]:
 
 
 def comfortable_region(robot: str, board: BoardPose, lift_m: float) -> Region:
-    """The board's comfortable rectangle for the robot's pen (see the module doc), every cell
-    reached both pressing and ``lift_m`` off the board (where a pen-up move passes)."""
+    """The board's comfortable rectangle for the robot's pen, every cell reached both pressing
+    and ``lift_m`` off the board (where a pen-up move passes).
+
+    It is the largest axis-aligned rectangle of board cells (a grid at ``GRID_STEP_M``) that the
+    pen all reaches, ``LIMIT_MARGIN_DEG`` inside every joint limit, with the pen within
+    ``MAX_TILT_DEG`` of the normal: a cell is reached when some vector of a dense grid of the
+    joint space puts the pen's contact point on the board there.
+    """
     return _region(robot, board.centre_m, board.yaw_rad, board.size_m, float(lift_m))
 
 
