@@ -207,6 +207,7 @@ class KeptChunk:
     """A chunk the scan kept: where it is, its times, its sequence numbers per channel."""
 
     start_byte: int
+    end_byte: int
     first_ns: int
     last_ns: int
     seqs: dict[int, tuple[int, int]]  # channel -> [first, end)
@@ -226,8 +227,9 @@ class SequenceAccount:
     counted too. ``log info``, ``log recover`` and every reader of `Recovery` see this count.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, data_start: int = 0) -> None:
         self.events: list[KeptChunk | LostStretch] = []
+        self.data_start = data_start  # where the data section's records begin
         self.reliable = True
 
     def kept(self, chunk: KeptChunk) -> None:
@@ -316,10 +318,14 @@ class SequenceAccount:
         indices) where the file holds no damaged stretch: a chunk is not in the file."""
         before = self.events[lo] if lo >= 0 else None
         after = self.events[hi] if hi < len(self.events) else None
+        # the missing chunk was somewhere in the bytes between the intact chunks around it
+        # (its record damaged past recognition, e.g. its opcode, and skipped as unknown)
+        start = before.end_byte if isinstance(before, KeptChunk) else self.data_start
         at = after.start_byte if isinstance(after, KeptChunk) else end_byte
         where = "before the first chunk" if before is None else \
             "after the last chunk" if after is None else "between two intact chunks"
-        return LostStretch(at, at, f"messages are missing {where} at byte {at} (a chunk not in "
-                             "the file: removed, or another chunk written in its place)",
+        return LostStretch(start, at, f"messages are missing {where}, in bytes {start} to {at} "
+                           "(a chunk not found there: unrecognisable, removed, or another "
+                           "chunk written in its place)",
                      before.last_ns if isinstance(before, KeptChunk) else None,
                      after.first_ns if isinstance(after, KeptChunk) else None)

@@ -468,6 +468,9 @@ class LogReader:
             why = next((w for f, w in failed if f == first), "it does not parse")
             problems.append(f"bytes {first}-{p}: the metadata record is damaged ({why}); its "
                             f"copy at byte {p} is intact and used (nothing lost)")
+        # where the data section's records begin: after the metadata copies, or at the first
+        # damaged record there (a chunk damaged past recognition may be that record)
+        self._records_start = end
         self._data_start = self._after_metadata(end, body, problems)
         self._version: str = version
         self._library = library
@@ -555,10 +558,11 @@ class LogReader:
                 nxt = self._next_chunk(pos + 1)
                 stop = nxt if nxt is not None else self._size
                 problems.append(f"bytes {pos}-{stop}: the record after the log's metadata (its "
-                                f"second copy) is damaged ({exc}); the first copy is used "
-                                "(nothing lost)")
+                                f"second copy) is damaged ({exc}); the first copy is used")
+                self._records_start = pos
                 return pos if nxt is None else nxt
             pos = end
+            self._records_start = pos
         return pos
 
     def _walk(self) -> Iterator[tuple[ChunkInfo, list[Any], _ChunkParser]]:
@@ -578,7 +582,7 @@ class LogReader:
         problems: list[str] = list(self._head_problems)  # damage that cost no message
         # the data-section CRC so far; None once damage was stepped over
         scan = _Scan(problems, None if problems else zlib.crc32(self._read_at(0, pos)),
-                     data_end=self._size)
+                     data_end=self._size, seqs=SequenceAccount(self._records_start))
         parser = _ChunkParser()
         while True:
             try:
@@ -647,7 +651,7 @@ class LogReader:
         scan.last_ns = t1
         chunk = ChunkInfo(pos, end, t0, t1, len(records))
         scan.chunks.append(chunk)
-        scan.seqs.kept(KeptChunk(pos, t0, t1, runs or {}))
+        scan.seqs.kept(KeptChunk(pos, end, t0, t1, runs or {}))
         return chunk, records
 
     def _step_over(self, scan: _Scan, pos: int, exc: _Damage) -> int | None:
