@@ -9,6 +9,7 @@ exactly.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import Any
 
 # Relative tolerance for a float: replaying logs/circle.mcap here against its recorded metrics,
@@ -41,42 +42,38 @@ def _floats_match(a: float, b: float, rel: float, abs_: float) -> bool:
     return math.isclose(a, b, rel_tol=rel, abs_tol=abs_)
 
 
-def first_difference(actual: Any, expected: Any, path: str = "", *, rel: float = REL_TOL,
-                     abs_: float = ABS_TOL) -> str | None:
-    """Where ``actual`` first differs from ``expected`` and how, or None when they match."""
+def differences(actual: Any, expected: Any, path: str = "", *, rel: float = REL_TOL,
+                abs_: float = ABS_TOL) -> Iterator[str]:
+    """Every place where ``actual`` differs from ``expected``, and how, in document order."""
     here = path or "(top)"
     ka, ke = _kind(actual), _kind(expected)
     if ka != ke:
-        return f"{here}: {ka} {actual!r} where {ke} {expected!r} was expected"
-    if ka == "dict":
-        missing = [k for k in expected if k not in actual]
-        extra = [k for k in actual if k not in expected]
-        if missing:
-            return f"{here}: key {missing[0]!r} missing"
-        if extra:
-            return f"{here}: unexpected key {extra[0]!r}"
+        yield f"{here}: {ka} {actual!r} where {ke} {expected!r} was expected"
+    elif ka == "dict":
+        yield from (f"{here}: key {k!r} missing" for k in expected if k not in actual)
+        yield from (f"{here}: unexpected key {k!r}" for k in actual if k not in expected)
         for k in expected:
-            found = first_difference(actual[k], expected[k], f"{path}.{k}" if path else str(k),
-                                     rel=rel, abs_=abs_)
-            if found:
-                return found
-        return None
-    if ka == "list":
+            if k in actual:
+                yield from differences(actual[k], expected[k],
+                                       f"{path}.{k}" if path else str(k), rel=rel, abs_=abs_)
+    elif ka == "list":
         if len(actual) != len(expected):
-            return f"{here}: {len(actual)} items where {len(expected)} were expected"
-        for i, (a, e) in enumerate(zip(actual, expected, strict=True)):
-            found = first_difference(a, e, f"{path}[{i}]", rel=rel, abs_=abs_)
-            if found:
-                return found
-        return None
-    if ka == "float":
-        if _floats_match(actual, expected, rel, abs_):
-            return None
-        return (f"{here}: {actual!r} != {expected!r} (relative tolerance {rel:g}, absolute "
-                f"{abs_:g})")
-    if actual != expected:
-        return f"{here}: {actual!r} != {expected!r}"
-    return None
+            yield f"{here}: {len(actual)} items where {len(expected)} were expected"
+        else:
+            for i, (a, e) in enumerate(zip(actual, expected, strict=True)):
+                yield from differences(a, e, f"{path}[{i}]", rel=rel, abs_=abs_)
+    elif ka == "float":
+        if not _floats_match(actual, expected, rel, abs_):
+            yield (f"{here}: {actual!r} != {expected!r} (relative tolerance {rel:g}, absolute "
+                   f"{abs_:g})")
+    elif actual != expected:
+        yield f"{here}: {actual!r} != {expected!r}"
+
+
+def first_difference(actual: Any, expected: Any, path: str = "", *, rel: float = REL_TOL,
+                     abs_: float = ABS_TOL) -> str | None:
+    """Where ``actual`` first differs from ``expected`` and how, or None when they match."""
+    return next(differences(actual, expected, path, rel=rel, abs_=abs_), None)
 
 
 def assert_matches(actual: Any, expected: Any, *, rel: float = REL_TOL,

@@ -19,12 +19,18 @@ def write_run(root: Path, metrics: dict[str, dict[str, object]]) -> Path:
 
 def test_differences_respect_the_tolerance_and_skip_timing() -> None:
     a = {"x": 1.0, "timing": {"s": 1.0}, "d": {"k": [1, "a", None]}}
-    assert list(compare_cells.differences(a, {**a, "x": 1.0 + 1e-12, "timing": {"s": 9.0}},
-                                          1e-9)) == []
-    assert list(compare_cells.differences(a, {**a, "x": 1.001}, 1e-9)) == ["x: 1.0 != 1.001"]
-    assert list(compare_cells.differences(a, {**a, "d": {"k": [1, "b", None]}}, 1e-9)) == [
+    assert compare_cells.differences(a, {**a, "x": 1.0 + 1e-12, "timing": {"s": 9.0}},
+                                     1e-9) == []
+    assert compare_cells.differences(a, {**a, "x": 1.001}, 1e-9) == [
+        "x: 1.0 != 1.001 (relative tolerance 1e-09, absolute 1e-12)"]
+    assert compare_cells.differences(a, {**a, "d": {"k": [1, "b", None]}}, 1e-9) == [
         "d.k[1]: 'a' != 'b'"]
-    assert list(compare_cells.differences({"n": True}, {"n": 1.0}, 1e-9)) == ["n: True != 1.0"]
+    assert compare_cells.differences({"n": True}, {"n": 1.0}, 1e-9) == [
+        "n: bool True where float 1.0 was expected"]
+    # every difference, not the first only; a NaN on both sides is no difference
+    assert compare_cells.differences({"x": 1.0, "y": "a", "z": float("nan")},
+                                     {"x": 2.0, "y": "b", "z": float("nan")}, 1e-9) == [
+        "x: 1.0 != 2.0 (relative tolerance 1e-09, absolute 1e-12)", "y: 'a' != 'b'"]
 
 
 def test_main_counts_agreeing_and_differing_cells(tmp_path: Path, capsys) -> None:
