@@ -468,10 +468,10 @@ class LogReader:
             why = next((w for f, w in failed if f == first), "it does not parse")
             problems.append(f"bytes {first}-{p}: the metadata record is damaged ({why}); its "
                             f"copy at byte {p} is intact and used (nothing lost)")
-        # where the data section's records begin: after the metadata copies, or at the first
-        # damaged record there (a chunk damaged past recognition may be that record)
-        self._records_start = end
-        self._data_start = self._after_metadata(end, body, problems)
+        # where the data section's records begin (after the metadata copies, or at the first
+        # damaged record there: a chunk damaged past recognition may be that record), and
+        # where the chunks are searched from
+        self._records_start, self._data_start = self._after_metadata(end, body, problems)
         self._version: str = version
         self._library = library
         self._metadata = {k: v for k, v in fields.items() if k not in RESERVED_METADATA}
@@ -545,10 +545,10 @@ class LogReader:
             raise _Damage(f"the metadata record is {name!r}")
         return end, bytes(body), fields
 
-    def _after_metadata(self, pos: int, body: bytes, problems: list[str]) -> int:
-        """Where the chunks begin after the metadata copy ending at ``pos``: past the
-        identical copies that follow it. A damaged record there (a damaged copy) is noted
-        and the chunks are searched for after it."""
+    def _after_metadata(self, pos: int, body: bytes, problems: list[str]) -> tuple[int, int]:
+        """Where the records after the metadata copy ending at ``pos`` begin, past the
+        identical copies that follow it, and where the chunks begin. A damaged record there
+        (a damaged copy) is noted, and the chunks are searched for after it."""
         while pos < self._size and not (self._looks_like_chunk(pos) or self._is_data_end(pos)):
             try:
                 end, copy_body, _ = self._metadata_at(pos)
@@ -559,11 +559,9 @@ class LogReader:
                 stop = nxt if nxt is not None else self._size
                 problems.append(f"bytes {pos}-{stop}: the record after the log's metadata (its "
                                 f"second copy) is damaged ({exc}); the first copy is used")
-                self._records_start = pos
-                return pos if nxt is None else nxt
+                return pos, pos if nxt is None else nxt
             pos = end
-            self._records_start = pos
-        return pos
+        return pos, pos
 
     def _walk(self) -> Iterator[tuple[ChunkInfo, list[Any], _ChunkParser]]:
         """Scan the chunks in file order, yield each one kept; set `_info` at the end.
