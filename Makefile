@@ -18,11 +18,17 @@ setup: $(STAMP)
 demo: setup
 	$(VENV)/bin/robotlib demo --force --out $(OUT)/demo
 
+# the suite runs on every core (a test file to a worker), then the realtime tests on their own
+# (pyproject.toml's markers)
+PARALLEL = -n auto --dist loadfile
+
 test: setup
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow and not realtime" $(PARALLEL)
+	$(PY) -m pytest -q -m "realtime and not slow"
 
 test-all: setup
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -m "not realtime" $(PARALLEL)
+	$(PY) -m pytest -q -m "realtime"
 
 bench: setup
 	$(VENV)/bin/robotlib bench --json $(OUT)/bench.json

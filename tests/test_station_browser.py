@@ -27,6 +27,9 @@ from robotlib.log.synthetic import write_log
 from robotlib.stream import MAGIC, PREFIX, VERSION, encode
 from vision.labels import load_mask
 
+# a browser's waits and a live stream's drop counts hold on a machine that gives them the CPU
+pytestmark = pytest.mark.realtime
+
 CHROMIUM = "/usr/bin/chromium"
 LAUNCH_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                "--disable-background-networking", "--disable-component-update", "--disable-sync"]

@@ -179,6 +179,7 @@ def _get_state(sock: socket.socket, port: int) -> None:
         body += chunk
 
 
+@pytest.mark.realtime  # its deadlines hold on a machine that gives it the CPU
 def test_200_clients_and_1000_half_open_sockets_leave_the_page_responsive(served) -> None:  # type: ignore[no-untyped-def]
     """1,000 half-open sockets (half silent, half a request cut short), then 200 clients that
     poll the state as the page does, every 200 ms (half on one kept-alive connection each,
