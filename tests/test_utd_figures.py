@@ -4,10 +4,11 @@ Each test runs `robotlib evaluate`'s own code (`robotlib.evaluate.runner.evaluat
 results and `summary.summarise`) on the default pipeline (perspective perception, the nets,
 the PyBullet backend, 15 fps, phase 0, the world frame) and checks the summary it writes:
 
-- the slow test: every clip of subjects s1 and s2 (``a*_s[12]_*.trc``, the 55 clips the
-  README's figures are on; the folder also holds s3 and s4, which are not part of them), at
-  the path and figure levels: recognition per action on both sides, and the path level's
-  shape error median and p90, every figure over all the cells (`summary.RULE`);
+- the slow test: all 111 clips (subjects s1 to s4; s1 and s2 are the clips the constants were
+  chosen on, s3 and s4 were first measured with the pipeline unchanged), at the path and figure
+  levels: recognition per action on both sides, and per subject the demonstrations recognised,
+  the robot's ink read right of those, and the path level's shape error median and p90, every
+  figure over all the cells (`summary.RULE`);
 - the fast one: one clip per action at the figure level (each clip's demonstrated figure and
   the robot's ink read as the expected kind and direction), and three of them at the path
   level (their shape error under a ceiling).
@@ -34,19 +35,23 @@ from robotlib.gesture.evaluate import default_utd_folder
 UTD = default_utd_folder()
 needs_clips = pytest.mark.skipif(not UTD.is_dir(), reason=f"no shared clips at {UTD}")
 
-SUBJECTS_README = "a*_s[12]_*.trc"  # the README's figures are over subjects s1 and s2 only
+ALL_CLIPS = "a*_s*_t*.trc"  # the 111 shared clips, s1 to s4
 #: The slow test's floors. Measured with `robotlib evaluate --motions
-#: '../shared/data/mocap/utd_mhad/a*_s[12]_*.trc' --level path,figure --workers 2` (110 cells,
-#: every one ok): per action, clips whose demonstrated figure is recognised (the same at both
-#: levels), and whose robot's ink reads as the expected figure, per level.
-MEASURED_DEMO = {"a1": 8, "a2": 8, "a3": 7, "a8": 7, "a9": 8, "a10": 8, "a11": 8}
-MEASURED_INK = {"path": {"a1": 8, "a2": 8, "a3": 7, "a8": 7, "a9": 8, "a10": 8, "a11": 8},
-                "figure": {"a1": 8, "a2": 8, "a3": 7, "a8": 7, "a9": 8, "a10": 8, "a11": 8}}
-CLIPS_PER_ACTION = {"a1": 8, "a2": 8, "a3": 8, "a8": 7, "a9": 8, "a10": 8, "a11": 8}
-#: The path level's shape error over the 55 cells, the same run (0.0788, 0.1340), rounded;
-#: measured with the arm's links colliding and the pen's tip 20 mm beyond the fingertips
-#: (0.067, 0.114 before that change).
-MEASURED_PATH_SHAPE = {"median": 0.079, "p90": 0.134}
+#: '../shared/data/mocap/utd_mhad/*.trc' --level path,figure --workers 2` (222 cells, every one
+#: ok and inked; README, per subject): per action, clips whose demonstrated figure is
+#: recognised (the same at both levels), and whose robot's ink reads as the expected figure,
+#: per level.
+CLIPS_PER_ACTION = {"a1": 16, "a2": 16, "a3": 16, "a8": 15, "a9": 16, "a10": 16, "a11": 16}
+MEASURED_DEMO = {"a1": 15, "a2": 16, "a3": 14, "a8": 14, "a9": 16, "a10": 16, "a11": 13}
+MEASURED_INK = {"path": {"a1": 15, "a2": 16, "a3": 15, "a8": 14, "a9": 16, "a10": 16, "a11": 15},
+                "figure": {"a1": 15, "a2": 16, "a3": 15, "a8": 14, "a9": 16, "a10": 16,
+                           "a11": 14}}
+#: Per subject, the same run: clips, demonstrations recognised, and the path level's shape error
+#: (median, p90; rounded up). The robot's ink was read right in every recognised one.
+MEASURED_SUBJECTS = {"s1": (27, 26, 0.077, 0.140), "s2": (28, 28, 0.086, 0.127),
+                     "s3": (28, 27, 0.087, 0.134), "s4": (28, 23, 0.107, 0.394)}
+#: The path level's shape error over the 111 cells, the same run (0.0853, 0.1459), rounded up.
+MEASURED_PATH_SHAPE = {"median": 0.086, "p90": 0.146}
 CLIP_MARGIN = 1  # a per-action count may fall by one clip, a level's total by two
 SHAPE_MARGIN = 1.5  # a shape error may grow by half
 
@@ -78,34 +83,47 @@ def _group(summary: dict, level: str) -> dict:
 
 def check_floors(summary: dict) -> None:
     """The slow test's floors on an evaluation's summary.json (path and figure levels)."""
-    assert summary["cells"] == summary["finished"] == 110
+    n = sum(CLIPS_PER_ACTION.values())
+    assert summary["cells"] == summary["finished"] == 2 * n
     for level in ("path", "figure"):
         g = _group(summary, level)
-        assert g["cells"] == 55
+        assert g["cells"] == n
         demo = g["recognition"]["demo"]
-        assert demo["judged"] == 55  # every cell, failed or not
-        for action, n in CLIPS_PER_ACTION.items():
+        assert demo["judged"] == n  # every cell, failed or not
+        for action, clips in CLIPS_PER_ACTION.items():
             a = demo["per_action"][action]
-            assert a["judged"] == n
+            assert a["judged"] == clips
             assert a["correct"] >= MEASURED_DEMO[action] - CLIP_MARGIN, (level, action, a)
         assert demo["correct"] >= sum(MEASURED_DEMO.values()) - 2 * CLIP_MARGIN
+        for subject, (clips, recognised, _, _) in MEASURED_SUBJECTS.items():
+            s = g["subjects"]["per_subject"][subject]
+            assert s["cells"] == clips, (level, subject)
+            assert s["recognition"]["demo"]["correct"] >= recognised - CLIP_MARGIN, (level, s)
+            ink = s["robot_of_recognised"]
+            assert ink["correct"] >= ink["judged"] - CLIP_MARGIN, (level, subject, ink)
     for level, measured in MEASURED_INK.items():
         robot = _group(summary, level)["recognition"]["robot"]
-        assert robot["judged"] == 55
+        assert robot["judged"] == n
         for action in CLIPS_PER_ACTION:
             a = robot["per_action"][action]
             assert a["correct"] >= measured[action] - CLIP_MARGIN, (level, action, a)
         assert robot["correct"] >= sum(measured.values()) - 2 * CLIP_MARGIN
-    shape = _group(summary, "path")["metrics"]["drawing_shape_error"]
-    assert shape["n"] == 55  # failed and inkless cells at the worst value
+    path = _group(summary, "path")
+    shape = path["metrics"]["drawing_shape_error"]
+    assert shape["n"] == n  # failed and inkless cells at the worst value
     for stat, measured in MEASURED_PATH_SHAPE.items():
         assert shape[stat] <= SHAPE_MARGIN * measured, (stat, shape)
+    for subject, (clips, _, median, p90) in MEASURED_SUBJECTS.items():
+        s = path["subjects"]["per_subject"][subject]["shape_error"]
+        assert s["n"] == clips
+        assert s["median"] <= SHAPE_MARGIN * median and s["p90"] <= SHAPE_MARGIN * p90, (
+            subject, s)
 
 
 @needs_clips
 @pytest.mark.slow
-def test_the_readme_figures_on_subjects_s1_and_s2_hold(tmp_path):
-    _, summary = _run([str(UTD / SUBJECTS_README)], "path,figure", tmp_path / "eval")
+def test_the_figures_of_all_four_subjects_hold(tmp_path):
+    _, summary = _run([str(UTD / ALL_CLIPS)], "path,figure", tmp_path / "eval")
     check_floors(summary)
 
 
