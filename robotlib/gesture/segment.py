@@ -22,9 +22,17 @@ from robotlib.gesture.plane import DrawingPlane, fit_plane, frontal_plane
 from robotlib.gesture.reach import reach_cost, sphere_arc_length
 from robotlib.gesture.records import DrawingPart
 
-MIN_FRAMES = 5  # fewer valid frames than this hold no gesture
-MAX_SEARCH_POINTS = 60  # longer paths are searched at a reduced rate, then refined
-SEARCH_PASSES = 3  # tolerance <- size of the part found, until the part stops changing
+# Fewer valid frames than this hold no gesture: the path's jitter is measured over windows of
+# five frames (`models.jitter_m`).
+MIN_FRAMES = 5
+# Longer paths are searched at a reduced rate, then refined at the full rate: a search budget
+# (the cross's search grows as the cube of the points). The UTD clips hold 24 to 42 frames at
+# 15 fps (python -m robotlib.gesture.evaluate), so they are searched at the full rate; the
+# scripted figures from rest (up to 150 frames) at a half or a third of it.
+MAX_SEARCH_POINTS = 60
+# tolerance <- size of the part found, until the part stops changing: the first pass sizes the
+# tolerance on the whole path, the second on the part found, the third confirms it
+SEARCH_PASSES = 3
 # A pause is a stretch that moves at less than this fraction of the drawing's speed;
 # pauses at the ends of the drawing part are not part of it. Neither is, at its ends, motion
 # faster than this many times the drawing's speed: the end of the rise decelerating into
@@ -40,6 +48,12 @@ REACH_SPEED_FACTOR = 3.0
 # leaves the tilt about its own line undefined (`plane.LINE_SPREAD_RATIO`): its search stays
 # frontal.
 PLANE_KINDS = ("circle", "triangle", "square", "cross")
+# The size that sets the search's tolerance (`models.tolerances`) is that of the box of the
+# points' 5th to 95th percentiles on each axis: a tracking glitch, or the last frames of a
+# reach, do not count as the figure's size. A convention, not tuned on the clips: the tolerance
+# is a tenth of the size (`models.TAU_REL`), so a box 10% too large moves it by 1%.
+EXTENT_PERCENTILES = (5.0, 95.0)
+_TINY_WEIGHT = 1e-12  # keeps a weighted median defined where every weight is zero
 
 
 
@@ -63,7 +77,7 @@ def prepare_path(path_m: ArrayLike, what: str = "hand path"
         raise BadInput(f"{what}: {int(ok.sum())} finite frames, at least {MIN_FRAMES} needed")
     good = np.flatnonzero(ok)
     frames = np.arange(good[0], good[-1] + 1)
-    filled = np.stack([np.interp(frames, good, p[good, c]) for c in range(3)], axis=1)
+    filled = np.stack([np.interp(frames, good, p[good, c]) for c in range(p.shape[1])], axis=1)
     if np.sum(np.linalg.norm(np.diff(filled, axis=0), axis=1)) < models.TAU_FLOOR_M:
         raise BadInput(f"{what}: the hand does not move (path length below "
                        f"{models.TAU_FLOOR_M * 100:.0f} cm)")
@@ -83,7 +97,7 @@ def drawing_depth(points_m: NDArray[np.float64], weights: NDArray[np.float64]) -
     distance of the frames where the hand draws (`where_drawn`), metres."""
     x = points_m[:, 0]
     front = where_drawn(points_m)
-    xs, ws = x[front], weights[front] + 1e-12
+    xs, ws = x[front], weights[front] + _TINY_WEIGHT
     order = np.argsort(xs)
     c = np.cumsum(ws[order])
     return float(xs[order][np.searchsorted(c, 0.5 * c[-1])])
@@ -96,8 +110,9 @@ def swing_radius(points_m: NDArray[np.float64]) -> float:
 
 
 def _extent(q: NDArray[np.float64]) -> float:
-    """Robust size of a set of points: the diagonal of their 5-95 percentile box, metres."""
-    return float(np.linalg.norm(np.percentile(q, 95, axis=0) - np.percentile(q, 5, axis=0)))
+    """Robust size of a set of points: the diagonal of their `EXTENT_PERCENTILES` box, metres."""
+    lo, hi = EXTENT_PERCENTILES
+    return float(np.linalg.norm(np.percentile(q, hi, axis=0) - np.percentile(q, lo, axis=0)))
 
 
 def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: DrawingPlane,
