@@ -18,6 +18,8 @@ from robotlib.gesture import records
 from robotlib.gesture.records import EllipseFit
 
 CIRCLE_POINTS = 73  # an ellipse is drawn as 72 chords (5° each), closed
+# strokes whose directions' angle has a smaller sine than this are parallel: they do not cross
+_PARALLEL_SINE = 1e-12
 
 
 def clean_strokes(geometry: records.Geometry) -> tuple[NDArray[np.float64], ...]:
@@ -57,7 +59,7 @@ def crossing_at_middles(first: NDArray[np.float64], second: NDArray[np.float64]
     p1, d1 = first[0], first[1] - first[0]
     p2, d2 = second[0], second[1] - second[0]
     den = d1[0] * d2[1] - d1[1] * d2[0]
-    if abs(den) <= 1e-12 * np.linalg.norm(d1) * np.linalg.norm(d2):
+    if abs(den) <= _PARALLEL_SINE * np.linalg.norm(d1) * np.linalg.norm(d2):
         return np.array(first, dtype=float), np.array(second, dtype=float)
     r = p2 - p1
     crossing = p1 + (r[0] * d2[1] - r[1] * d2[0]) / den * d1

@@ -17,6 +17,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 _SAMPLES = 90  # points on the ellipse for the distance (4° steps: < 0.1% of the radius off)
+MIN_POINTS = 5  # a conic has five degrees of freedom: fewer points do not fix it
+_TINY_M = 1e-9  # points spread by less than this (metres) are one point: no ellipse
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,11 +59,11 @@ def fit_ellipse(points: NDArray[np.float64]) -> Ellipse | None:
     """The direct least-squares ellipse through points (N >= 5, 2), or None if there is none
     (collinear or too few points, or the best conic is not an ellipse)."""
     p = np.asarray(points, dtype=float)
-    if len(p) < 5:
+    if len(p) < MIN_POINTS:
         return None
     centre0 = p.mean(axis=0)
     scale = float(np.max(p.std(axis=0)))
-    if not scale > 1e-9:
+    if not scale > _TINY_M:
         return None
     x, y = ((p - centre0) / scale).T
     d1 = np.stack([x * x, x * y, y * y], axis=1)

@@ -14,6 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+# A point's weight is never zero (a repeated point still counts), by far less than the path's
+# precision (metres); a Kasa arc's normal equations (units of m^2 to m^4) are singular below
+# this determinant, as for points on a line.
+_TINY_M = 1e-9
+_SINGULAR_DET = 1e-15
+
 
 @dataclass(frozen=True, eq=False)
 class PathMeasure:
@@ -89,7 +95,7 @@ def _prefix(a: NDArray[np.float64]) -> NDArray[np.float64]:
 def point_weights(q: NDArray[np.float64]) -> NDArray[np.float64]:
     """(N,) the in-plane path length each point stands for (half of each adjacent step)."""
     s = np.linalg.norm(np.diff(q, axis=0), axis=1)
-    return 0.5 * (np.concatenate([s, [0.0]]) + np.concatenate([[0.0], s])) + 1e-9
+    return 0.5 * (np.concatenate([s, [0.0]]) + np.concatenate([[0.0], s])) + _TINY_M
 
 
 def piece_tables(m: PathMeasure, max_arc_turn_rad: float = 0.0, arc_price_m: float = 0.0
@@ -225,10 +231,10 @@ def _arc_cost(m: PathMeasure, q: NDArray[np.float64], k: NDArray[np.intp], i: in
 
     A = np.stack([np.stack([mean(Sxx), mean(Sxy), mx], -1),
                   np.stack([mean(Sxy), mean(Syy), my], -1),
-                  np.stack([mx, my, np.ones_like(mx)], -1)], -2)
+                  np.stack([mx, my, np.ones_like(mx)], -1)], axis=-2)
     rhs = -np.stack([mean(Sxz), mean(Syz), mean(Sz)], -1)
-    ok = (np.abs(np.linalg.det(A)) > 1e-15) & (j - i >= 2)
-    A[~ok] = np.eye(3)
+    ok = (np.abs(np.linalg.det(A)) > _SINGULAR_DET) & (j - i >= 2)
+    A[~ok] = np.eye(A.shape[-1])
     sol = np.linalg.solve(A, rhs[..., None])[..., 0]
     cx, cy = -sol[:, 0] / 2, -sol[:, 1] / 2
     r2 = cx**2 + cy**2 - sol[:, 2]

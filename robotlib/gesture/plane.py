@@ -16,7 +16,15 @@ from numpy.typing import ArrayLike, NDArray
 from robotlib.common.errors import BadInput
 
 FORWARD = np.array([1.0, 0.0, 0.0])  # body frame: x forward, y left, z up
-UP = np.array([0.0, 0.0, 1.0])
+UP = np.array([0.0, 0.0, 1.0])  # the body frame's up
+# Rounding bounds, far below any quantity of a plane: a basis is orthonormal to this much, a
+# normal shorter than `_TINY_M` (metres) is none, a direction projected to less than
+# `_UNIT_FLOOR` of its length lies along the normal, and points whose spread (m^2) is below
+# `_TINY_M2` coincide.
+_ORTHONORMAL_ATOL = 1e-6
+_TINY_M = 1e-12
+_UNIT_FLOOR = 1e-6
+_TINY_M2 = 1e-16
 
 # A path is line-like when its second principal spread (standard deviation) is below this
 # fraction of the first: a 1:4 ellipse of points. A straight stroke drawn in the air by a
@@ -65,7 +73,7 @@ class DrawingPlane:
             a.setflags(write=False)
             object.__setattr__(self, name, a)
         basis = np.stack([self.u, self.v, self.normal])
-        if not np.allclose(basis @ basis.T, np.eye(3), atol=1e-6):
+        if not np.allclose(basis @ basis.T, np.eye(len(basis)), atol=_ORTHONORMAL_ATOL):
             raise BadInput("a drawing plane's u, v and normal must be orthonormal")
 
     @property
@@ -95,13 +103,13 @@ def plane_with_normal(normal: ArrayLike, origin_m: ArrayLike, line_like: bool = 
     v is up (+z) with its normal component removed; if the plane is horizontal, v is forward.
     """
     n = np.asarray(normal, dtype=float)
-    if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
+    if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < _TINY_M:
         raise BadInput(f"a plane normal must be a finite non-zero 3-vector, got {n}")
     n = _unit(n)
     if n @ FORWARD < 0:
         n = -n
     v = UP - (UP @ n) * n
-    if np.linalg.norm(v) < 1e-6:  # a horizontal plane: "up" on it is forward
+    if np.linalg.norm(v) < _UNIT_FLOOR:  # a horizontal plane: "up" on it is forward
         v = FORWARD - (FORWARD @ n) * n
     v = _unit(v)
     return DrawingPlane(np.asarray(origin_m, dtype=float), n, np.cross(n, v), v, line_like)
@@ -178,12 +186,12 @@ def fit_plane(points_m: ArrayLike, weights: ArrayLike | None = None,
     d = p - c
     scatter = (w[:, None] * d).T @ d / w.sum()
     spread, axes = np.linalg.eigh(scatter)  # ascending
-    if spread[2] <= 1e-16:
+    if spread[2] <= _TINY_M2:
         raise BadInput("plane fit: all points coincide (the path has zero length)")
     line_dir = axes[:, 2]
     if spread[1] < LINE_SPREAD_RATIO**2 * spread[2]:
         n = FORWARD - (FORWARD @ line_dir) * line_dir
-        if np.linalg.norm(n) > 1e-6:
+        if np.linalg.norm(n) > _UNIT_FLOOR:
             return plane_with_normal(n, c, line_like=True)
     if depth_tolerance_m is None:
         depth_tolerance_m = DEPTH_TOLERANCE_REL * float(np.linalg.norm(np.ptp(p, axis=0)))

@@ -13,7 +13,10 @@ from numpy.typing import ArrayLike, NDArray
 
 # A metre of path explained only as a reach costs this fraction of a metre: the tie-breaker that
 # makes a figure explain the path it fits rather than leave it to the approach or the retreat.
+# A tenth of the price of unexplained path (`models.OTHER_PRICE`, 1 per metre): a description
+# length price, chosen, not tuned on the clips.
 REACH_PRICE = 0.1
+_TINY_M2 = 1e-12  # a product of two distances from the shoulder (m^2) never below this
 
 
 def sphere_arc_length(points_m: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -33,7 +36,7 @@ def sphere_arc_length(points_m: NDArray[np.float64]) -> NDArray[np.float64]:
     p = np.asarray(points_m, dtype=float)
     r = np.linalg.norm(p, axis=1)
     a, b, ra, rb = p[:-1], p[1:], r[:-1], r[1:]
-    cos = np.sum(a * b, axis=1) / np.maximum(ra * rb, 1e-12)
+    cos = np.sum(a * b, axis=1) / np.maximum(ra * rb, _TINY_M2)
     angle = np.arccos(np.clip(cos, -1.0, 1.0))
     step = np.sqrt((0.5 * (ra + rb) * angle) ** 2 + (rb - ra) ** 2)
     return np.concatenate([[0.0], np.cumsum(step)])
@@ -71,7 +74,7 @@ def reach_cost(points_m: NDArray[np.float64], arc_length_m: NDArray[np.float64],
     on_sphere = sphere[j] - sphere[i]
     ri = np.linalg.norm(points_m[i], axis=-1)
     rj = np.linalg.norm(points_m[j], axis=-1)
-    cos = np.sum(points_m[i] * points_m[j], axis=-1) / np.maximum(ri * rj, 1e-12)
+    cos = np.sum(points_m[i] * points_m[j], axis=-1) / np.maximum(ri * rj, _TINY_M2)
     angle = np.arccos(np.clip(cos, -1.0, 1.0))
     geo = np.sqrt((0.5 * (ri + rj) * angle) ** 2 + (rj - ri) ** 2)
     return np.asarray(price * length + np.maximum(on_sphere - geo, 0.0), dtype=float)

@@ -26,7 +26,12 @@ from robotlib.gesture.plane import per_point
 from robotlib.gesture.records import KINDS, Figure, FreeFit
 
 MIN_POINTS = 3  # a drawing needs at least this many distinct points
-MAX_POINTS = 80  # longer drawings are resampled along their length to this many points
+# Longer drawings are resampled along their length to this many points: a search budget.
+# A figure's part of a UTD clip holds at most 18 frames (python -m robotlib.gesture.evaluate),
+# a robot's ink is resampled to 80 points of 2-5 mm on the Nao's 14 x 8 cm board region, finer
+# than the reader's least tolerance (`models.TAU_FLOOR_M`, 1 cm).
+MAX_POINTS = 80
+_SAME_POINT_M = 1e-9  # consecutive stroke points nearer than this are one point (repeated)
 
 
 def _extent(q: NDArray[np.float64]) -> float:
@@ -127,5 +132,5 @@ def recognise_strokes(strokes: Sequence[ArrayLike]) -> Figure:
     joined = np.concatenate(arrays)
     if len(joined) == 0:
         raise BadInput("recognise: the strokes hold no finite points")
-    keep = np.concatenate([[True], np.linalg.norm(np.diff(joined, axis=0), axis=1) > 1e-9])
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(joined, axis=0), axis=1) > _SAME_POINT_M])
     return recognise_path(joined[keep])

@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 from robotlib.common.errors import BadInput
 from robotlib.gesture.plane import DrawingPlane
 
+# the figure models (`robotlib.gesture.models`), and a free-form drawing that none explains
 KINDS: tuple[str, ...] = ("line", "circle", "triangle", "square", "cross", "wave", "other")
 LINE_DIRECTIONS: tuple[str, ...] = (
     "right", "up-right", "up", "up-left", "left", "down-left", "down", "down-right",

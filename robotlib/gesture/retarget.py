@@ -17,6 +17,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from robotlib.common.errors import BadInput
 
+# A figure is flat along an axis whose extent is below this fraction of its largest (a line
+# drawn straight across: it is scaled by the other axis alone); `_TINY_M` keeps the bound
+# positive for a figure of zero size, which is refused.
+_FLAT_FRACTION = 1e-12
+_TINY_M = 1e-300
+
 
 @dataclass(frozen=True)
 class Region:
@@ -81,7 +87,7 @@ def place_in_region(strokes: Sequence[ArrayLike], region: Region, margin_m: floa
     room = np.array(region.size_m) - 2 * float(margin_m)
     if not (np.isfinite(margin_m) and margin_m >= 0 and np.all(room > 0)):
         raise BadInput(f"place: a margin of {margin_m} m leaves no room in {region}")
-    sized = extent > 1e-12 * max(float(extent.max()), 1e-300)
+    sized = extent > _FLAT_FRACTION * max(float(extent.max()), _TINY_M)
     if not np.any(sized) or extent.max() <= 0:
         raise BadInput("place: the figure has zero size")
     scale = float(np.min(room[sized] / extent[sized]))
