@@ -21,6 +21,9 @@ from robotlib.gesture.recognise import figure_of, recognise_path
 from robotlib.gesture.records import GestureReading
 from robotlib.gesture.segment import prepare_path, search_drawing
 
+_AXES = 3  # a hand path's points are x, y, z (metres)
+_TINY_M = 1e-9  # every point of the drawing weighs in its plane's fit, a repeated one too
+
 
 def hand_path(upper: ArrayLike, lower: ArrayLike, lengths_m: tuple[float, float],
               arm_length_m: float | None = None) -> NDArray[np.float64]:
@@ -75,9 +78,9 @@ def read_gesture(path_m: ArrayLike, in_air: bool = False) -> GestureReading:
     if part.span is not None:  # a closed figure or a stroke starts and ends between frames
         row = np.arange(len(points), dtype=float)
         for k, at in ((0, part.span[0]), (-1, part.span[1])):
-            drawing[k] = [np.interp(at - frames[0], row, points[:, c]) for c in range(3)]
+            drawing[k] = [np.interp(at - frames[0], row, points[:, c]) for c in range(_AXES)]
     step = np.linalg.norm(np.diff(drawing, axis=0), axis=1)
-    weights = 0.5 * (np.concatenate([step, [0.0]]) + np.concatenate([[0.0], step])) + 1e-9
+    weights = 0.5 * (np.concatenate([step, [0.0]]) + np.concatenate([[0.0], step])) + _TINY_M
     best: GestureReading | None = None
     for plane in (fit_plane(drawing, weights), part.plane):
         uv = plane.project(drawing)
