@@ -21,9 +21,20 @@ from robotlib.common.errors import BadInput
 from robotlib.gesture.retarget import Region
 from robotlib.robots import Arm, load_robot
 
+# A board point is reached when the pen's contact point is within a millimetre of it: a tenth
+# of the least tolerance the ink is read to (`robotlib.gesture.models.TAU_FLOOR_M`, 1 cm).
 REACH_TOLERANCE_M = 0.001
+# The joints are kept this far inside their limits (robotlib/robots/data/nao-v32.toml), room
+# for the position controller's overshoot and for the next target's solve. Chosen, not tuned.
 LIMIT_MARGIN_DEG = 5.0
+# The pen may tilt this far from the board's normal: its spring works along the pen, and at 35°
+# it still presses with cos 35° = 82% of its force. The drawing poses of the Nao's board tilt it
+# by up to 18° (robotlib/robots/data/nao-v32.toml); the bound only keeps grazing poses out of
+# the comfortable region. Chosen, not tuned.
 MAX_TILT_DEG = 35.0
+# The comfortable region's board cells are 1 cm: the least tolerance the ink is read to
+# (`robotlib.gesture.models.TAU_FLOOR_M`). Its sides are then moved in half a cell at a time,
+# at most ten times (5 cm), until the pen's inverse kinematics reaches all along them.
 GRID_STEP_M = 0.01
 SHRINK_STEP_M = 0.005
 MAX_SHRINKS = 10
@@ -32,6 +43,18 @@ SURFACE_BAND_M = 0.003  # a contact point this near the surface counts as on it
 SQUARENESS_WEIGHT = 0.02  # per unit of (1 - cos tilt), against 1 per mm of position error
 SMOOTHNESS_WEIGHT = 0.002  # per radian of change from the previous point's joints
 POSTURE_WEIGHT = 0.002  # per radian away from the posture at the board's centre
+_PER_MM = 1e3  # the solves' residuals are in millimetres (the weights above are per mm)
+# least_squares stops when a step changes the joints or the residual by less than this
+# fraction, or after this many evaluations (a target near the last one takes a few)
+_SOLVER_TOL = 1e-10
+_SOLVER_EVALS = 200
+_MIN_AXIS_COS = 0.1  # bounds a lift along the pen's line tilted past 84°: never within 35°
+# The seed of the centre posture: the best of 9 values per joint (9^4 = 6561 vectors), scored
+# in metres of position error plus these per unit of (1 - cos tilt) and of distance from the
+# joints' mid-range (as a fraction of the range): a seed only, refined by least squares.
+CENTRE_GRID_SAMPLES = 9
+_SEED_SQUARENESS_M = 0.02
+_SEED_CENTRING_M = 0.002
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,13 +115,14 @@ def pen_ik(arm: Arm, board: BoardPose, uv_m: NDArray[np.float64],
     def solve(target: NDArray[np.float64], start: NDArray[np.float64]) -> NDArray[np.float64]:
         def residual(x: NDArray[np.float64]) -> NDArray[np.float64]:
             p, axis = _contact(arm, x)
-            return np.concatenate([(p - target) * 1e3,
-                                   [SQUARENESS_WEIGHT * 1e3 * (1.0 - float(axis @ normal))],
-                                   SMOOTHNESS_WEIGHT * 1e3 * (x - start),
-                                   POSTURE_WEIGHT * 1e3 * (x - posture)])
+            return np.concatenate([(p - target) * _PER_MM,
+                                   [SQUARENESS_WEIGHT * _PER_MM * (1.0 - float(axis @ normal))],
+                                   SMOOTHNESS_WEIGHT * _PER_MM * (x - start),
+                                   POSTURE_WEIGHT * _PER_MM * (x - posture)])
 
         return np.asarray(least_squares(residual, start, bounds=(lo, hi), method="trf",
-                                        xtol=1e-10, ftol=1e-10, max_nfev=200).x)
+                                        xtol=_SOLVER_TOL, ftol=_SOLVER_TOL,
+                                        max_nfev=_SOLVER_EVALS).x)
 
     pressing_axis: dict[tuple[float, float], NDArray[np.float64]] = {}
     out_q, err, tilt = [], [], []
@@ -109,7 +133,7 @@ def pen_ik(arm: Arm, board: BoardPose, uv_m: NDArray[np.float64],
             if key not in pressing_axis:
                 pressing_axis[key] = _contact(arm, solve(surface, q))[1]
             axis = pressing_axis[key]
-            target = surface - axis * float(lift) / max(float(axis @ normal), 0.1)
+            target = surface - axis * float(lift) / max(float(axis @ normal), _MIN_AXIS_COS)
         else:
             target = board.to_world(target_uv, depth_m=-float(lift))
         q = solve(target, q)
@@ -127,20 +151,21 @@ def _centre_posture(arm: Arm, board: BoardPose, lo: NDArray[np.float64],
                     hi: NDArray[np.float64]) -> NDArray[np.float64]:
     """The joints that press the pen squarely on the board's centre, as far inside the limits
     as they allow: the best of a grid of joint vectors, refined."""
-    grid = np.stack(np.meshgrid(*[np.linspace(a, b, 9) for a, b in zip(lo, hi, strict=True)],
+    grid = np.stack(np.meshgrid(*[np.linspace(a, b, CENTRE_GRID_SAMPLES)
+                                  for a, b in zip(lo, hi, strict=True)],
                                 indexing="ij"), -1).reshape(-1, 4)
     p, axis = _contact(arm, grid)
     target = np.array(board.centre_m)
     normal = board.axes[0]
     mid = (lo + hi) / 2
-    cost = (np.linalg.norm(p - target, axis=1) + 0.02 * (1.0 - axis @ normal)
-            + 0.002 * np.linalg.norm((grid - mid) / (hi - lo), axis=1))
+    cost = (np.linalg.norm(p - target, axis=1) + _SEED_SQUARENESS_M * (1.0 - axis @ normal)
+            + _SEED_CENTRING_M * np.linalg.norm((grid - mid) / (hi - lo), axis=1))
     x0 = grid[int(np.argmin(cost))]
 
     def residual(x: NDArray[np.float64]) -> NDArray[np.float64]:
         p, axis = _contact(arm, x)
-        return np.concatenate([(p - target) * 1e3,
-                               [SQUARENESS_WEIGHT * 1e3 * (1.0 - float(axis @ normal))],
+        return np.concatenate([(p - target) * _PER_MM,
+                               [SQUARENESS_WEIGHT * _PER_MM * (1.0 - float(axis @ normal))],
                                0.5 * (x - mid) / (hi - lo)])
 
     return np.asarray(least_squares(residual, x0, bounds=(lo, hi), method="trf").x)
@@ -223,21 +248,28 @@ def _verified(arm: Arm, board: BoardPose, edges: list[float], lift_m: float) -> 
             break
         failed = False
         corners = [(u0, v0), (u1, v0), (u1, v1), (u0, v1)]
-        for side in range(4):  # bottom, right, top, left: the edge from one corner to the next
-            a, b = np.array(corners[side]), np.array(corners[(side + 1) % 4])
+        for side in range(len(corners)):  # bottom, right, top, left: corner to corner
+            a, b = np.array(corners[side]), np.array(corners[(side + 1) % len(corners)])
             n = int(np.ceil(np.linalg.norm(b - a) / GRID_STEP_M)) + 1
             points = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
             if not all(pen_ik(arm, board, points, lift_m=lift).reached.all()
                        for lift in (0.0, lift_m)):
-                edges[(1, 2, 3, 0)[side]] += SHRINK_STEP_M if side in (0, 3) else -SHRINK_STEP_M
+                edge = (side + 1) % len(edges)  # u0 and v0 move up, u1 and v1 down
+                edges[edge] += SHRINK_STEP_M if edge < len(edges) // 2 else -SHRINK_STEP_M
                 failed = True
         if not failed:
             return Region(*edges)
     raise BadInput(f"the {arm.robot.name}'s pen reaches no rectangle of its board")
 
 
+# Where `search_board` tries the board: 0.10 to 0.22 m ahead of the torso in 1 cm steps (the
+# region's own cell; the Nao's arm is 0.14 m from shoulder to wrist, robotlib/robots/data/
+# nao-v32.toml, and the hand and the pen reach on), turned -40 to 40° in 10° steps; each board
+# 0.8 m square, several arm's reaches, so that only the arm bounds the region. A grid over what
+# the arm can reach, not tuned; it found the scene's board (robotlib/scenes/imitation.toml).
 SEARCH_DISTANCES_M = tuple(np.round(np.arange(0.10, 0.225, 0.01), 3))
 SEARCH_YAWS_DEG = tuple(range(-40, 41, 10))
+SEARCH_BOARD_SIZE_M = (0.8, 0.8)
 
 
 def search_board(robot: str, lift_m: float,
@@ -251,7 +283,7 @@ def search_board(robot: str, lift_m: float,
     tried = []
     for x in np.asarray(distances_m, dtype=float):
         for yaw in np.asarray(yaws_deg, dtype=float):
-            board = BoardPose((float(x), *centre_yz_m), float(np.radians(yaw)), (0.8, 0.8))
+            board = BoardPose((float(x), *centre_yz_m), float(np.radians(yaw)), SEARCH_BOARD_SIZE_M)
             try:
                 tried.append((float(x), float(yaw), comfortable_region(robot, board, lift_m)))
             except BadInput:
