@@ -28,7 +28,10 @@ from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration
 
 RESAMPLE_POINTS = 100  # DESIGN.md §8: the shape error compares 100 points a side
-CLOSED_MAX_CLOSURE = 0.3  # a drawing that ends this near its start (`closure`) is closed
+# A drawing that ends this near its start (`closure`, a fraction of the figure's own size, its
+# bounding box's diagonal) is closed: a line's closure is 1, a cross's of two strokes crossing
+# at right angles 0.7, a circle or a polygon closed within a third of its size below 0.3.
+CLOSED_MAX_CLOSURE = 0.3
 
 
 def board_uv(points_m: ArrayLike) -> NDArray[np.float64]:
@@ -140,8 +143,11 @@ def closure(path: ArrayLike) -> float:
     return float(np.linalg.norm(p[-1] - p[0]) / size) if size > 0 else 0.0
 
 
+# what a drawing's robot path was measured from: the pen's ink on the board, or the forward
+# model of the joints where a backend draws no ink
 INK = "ink"
 FORWARD_MODEL = "forward-model path (the kinematic backend: no contact)"
+MM_PER_M = 1e3  # the pen's penetration is reported in millimetres
 INK_LENGTH_STEP = 8  # physics samples per point when measuring ink length (30 Hz at 240 Hz)
 
 
@@ -227,7 +233,7 @@ def pen_stats(trace: PenTrace, strokes: tuple[NDArray[np.float64], ...],
     return PenStats(
         max_force_n=float(trace.force_n.max(initial=0.0)),
         mean_force_n=float(trace.force_n[down].mean()) if down.any() else 0.0,
-        max_penetration_mm=1e3 * float(trace.penetration_m.max(initial=0.0)),
+        max_penetration_mm=MM_PER_M * float(trace.penetration_m.max(initial=0.0)),
         strokes=len(strokes), inked_fraction=ink / planned if planned > 0 else 0.0)
 
 

@@ -34,7 +34,9 @@ from robotlib.pipeline.pen_reach import comfortable_region
 from robotlib.robots import Arm, load_robot
 from vision.stick_figure import stick_directions
 
-REGION_MARGIN_M = 0.01  # free border kept inside the comfortable region
+# free border kept inside the comfortable region: one reader's least tolerance
+# (`robotlib.gesture.models.TAU_FLOOR_M`), so the ink's wobble stays in the region
+REGION_MARGIN_M = 0.01
 
 
 def arm_length_m() -> tuple[float, float]:
@@ -42,6 +44,7 @@ def arm_length_m() -> tuple[float, float]:
     return load_robot("demonstrator").arm("right").segment_lengths()
 
 
+# the demonstrator model's arm, shoulder to wrist (robotlib/robots/data/demonstrator.toml)
 ARM_LENGTH_M = float(sum(arm_length_m()))
 
 
