@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 from numpy.typing import NDArray
@@ -103,11 +104,34 @@ MIN_STEPS = 2  # a figure is at least three points
 SPAN_TEMPERATURE_PARAMS = 2.0
 SPAN_CUTOFF = 4.0  # candidates dearer than this many temperatures weigh under 2 %: not kept
 # The mean is over the cheapest split's neighbourhood: candidates whose ends lie within this
-# many points of its ends (0.27 s at 15 fps). Further off they belong to another explanation
-# (a second loop, the fall back to rest), and a mean between two explanations is neither:
-# a9_s1_t1's circle of frames 35-44 was cut 35-52 by the mean over all candidates.
+# many points of its ends. Further off they belong to another explanation (a second loop, the
+# fall back to rest), and a mean between two explanations is neither (a9_s1_t1's circle of
+# frames 35-44 was cut 35-52 by the mean over all candidates). The neighbourhood is the length
+# of the shortest figure people draw, a swipe: its drawing part spans a median of 4 steps (3
+# to 8) over the 32 swipes of s1-s4 at 15 fps, 0.27 s (python -m robotlib.gesture.evaluate);
+# an end moved further than a whole swipe explains another stretch of the path. Measured on
+# the 111 true hand paths of s1-s4 (the same command): 3, 4 and 6 points read the same 105
+# clips right, the parts of 15 and 10 clips moving by a frame or two at 3 and 6.
 SPAN_WINDOW_POINTS = 4
 _POLYGON_CANDIDATES = 12  # the cheapest chains per polygon model that are checked exactly
+# The parameters of each figure, as `Hypothesis` counts them: a stroke's two end points, an
+# ellipse's centre, two semi-axes, rotation and start angle, a cross's two strokes, and the
+# axis of a wave (one more per sweep after the first); a polygon has two per corner. An
+# ellipse is fitted to at least as many points as it has parameters.
+LINE_PARAMS = 4
+ELLIPSE_PARAMS = 6
+CROSS_PARAMS = 8
+WAVE_PARAMS = 4
+CROSS_POINTS = 4  # a cross's points: the first stroke's ends and the second's
+POLYGON_KINDS = {3: "triangle", 4: "square"}  # the polygon models, by their corners
+# Guards against dividing by zero, each far below anything a drawn path holds (its points are
+# known to a millimetre at best): a length (m), a squared length (m^2), a weight or a product of
+# two lengths, and the sine of the angle between two unit directions below which they are
+# parallel.
+_TINY_M = 1e-9
+_TINY_M2 = 1e-18
+_TINY = 1e-12
+_PARALLEL_SINE = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,11 +224,11 @@ def jitter_m(points: NDArray[np.float64]) -> float:
     (robust to corners) is divided by that of the residual of white noise.
     """
     p = np.asarray(points, dtype=float)
-    if len(p) < 5:
+    if len(p) < len(_SG5):
         return 0.0
     smooth = np.zeros_like(p[2:-2])
     for k, w in enumerate(_SG5):
-        smooth += w * p[k:len(p) - 4 + k]
+        smooth += w * p[k:len(p) - len(_SG5) + 1 + k]
     r = np.linalg.norm(p[2:-2] - smooth, axis=1)
     chi_median = _CHI_MEDIAN.get(p.shape[1], float(np.sqrt(p.shape[1])))
     return float(np.median(r) / (_SG5_NOISE * chi_median))
@@ -219,8 +243,9 @@ def tolerances(size_m: float, jitter: float) -> tuple[float, float]:
 
 def line_direction(vector: NDArray[np.float64]) -> str:
     """The 45° sector of a stroke's direction (u right, v up): ``right``, ``up-left``, ..."""
-    angle = float(np.degrees(np.arctan2(vector[1], vector[0])))
-    return LINE_DIRECTIONS[int(np.round(angle / 45.0)) % 8]
+    angle = float(np.arctan2(vector[1], vector[0]))
+    sector = 2 * np.pi / len(LINE_DIRECTIONS)
+    return LINE_DIRECTIONS[int(np.round(angle / sector)) % len(LINE_DIRECTIONS)]
 
 
 def _explained(ctx: Context, first: int, last: int, unexplained: float) -> float:
@@ -248,7 +273,7 @@ def fit_line(ctx: Context) -> Hypothesis | None:
     """The cheapest single stroke (straight, or bowed no more than an arm's swing), with the
     span of the candidate strokes near it (`boundary_span`)."""
     mask = _candidates(ctx, MIN_STEPS)
-    total = np.where(mask, ctx.outside + ctx.tables.cost + 4 * ctx.price, np.inf)
+    total = np.where(mask, ctx.outside + ctx.tables.cost + LINE_PARAMS * ctx.price, np.inf)
     if not np.any(np.isfinite(total)):
         return None
     best = [int(x) for x in np.unravel_index(np.argmin(total), total.shape)]
@@ -262,7 +287,7 @@ def fit_line(ctx: Context) -> Hypothesis | None:
 
 def _line(ctx: Context, a: int, b: int, total: float) -> Hypothesis:
     start, end = ctx.tables.start[a, b], ctx.tables.end[a, b]
-    fig = float(ctx.tables.cost[a, b] + 4 * ctx.price)
+    fig = float(ctx.tables.cost[a, b] + LINE_PARAMS * ctx.price)
     return Hypothesis("line", line_direction(end - start), None, a, b, total, fig,
                       _explained(ctx, a, b, float(ctx.tables.cost[a, b])),
                       LineFit(start, end), ((a, b),))
@@ -270,7 +295,7 @@ def _line(ctx: Context, a: int, b: int, total: float) -> Hypothesis:
 
 def _tls(points: NDArray[np.float64], weights: NDArray[np.float64]
          ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    w = weights + 1e-12
+    w = weights + _TINY
     c = (w[:, None] * points).sum(axis=0) / w.sum()
     d = points - c
     _, vecs = np.linalg.eigh((w[:, None] * d).T @ d)
@@ -280,7 +305,7 @@ def _tls(points: NDArray[np.float64], weights: NDArray[np.float64]
 def _intersect(p: NDArray[np.float64], d: NDArray[np.float64], r: NDArray[np.float64],
                e: NDArray[np.float64]) -> NDArray[np.float64] | None:
     m = np.stack([d, -e], axis=1)
-    if abs(np.linalg.det(m)) < 1e-9:
+    if abs(np.linalg.det(m)) < _PARALLEL_SINE:
         return None
     t = np.linalg.solve(m, r - p)
     return np.asarray(p + t[0] * d)
@@ -302,7 +327,7 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     (`MIN_CORNER_TURN_FRACTION`), or a path that is not closed (`CLOSURE_FRACTION`).
     """
     m, q = ctx.measure, ctx.measure.q
-    w = np.concatenate([[0.0], m.step2]) + 1e-9
+    w = np.concatenate([[0.0], m.step2]) + _TINY_M
     groups = [np.arange(breaks[i], breaks[i + 1] + 1) for i in range(len(breaks) - 1)]
     if merge_ends:
         groups = [np.concatenate([groups[-1], groups[0]])] + groups[1:-1]
@@ -325,7 +350,7 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     if not (np.all(turn > 0) or np.all(turn < 0)):
         return None
     lengths = np.linalg.norm(sides, axis=1) * np.linalg.norm(nxt, axis=1)
-    cos_turn = np.sum(sides * nxt, axis=1) / np.maximum(lengths, 1e-18)
+    cos_turn = np.sum(sides * nxt, axis=1) / np.maximum(lengths, _TINY_M2)
     if np.any(cos_turn > np.cos(MIN_CORNER_TURN_FRACTION * 2 * np.pi / k)):
         return None  # a corner that hardly turns is a bent side: a polygon of fewer corners
     first, last = breaks[0], breaks[-1]
@@ -335,16 +360,16 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
         a, b = v[i], v[(i + 1) % k]
         length = float(np.linalg.norm(b - a))
         perimeter += length
-        t = ((q[g] - a) @ (b - a)) / max(length**2, 1e-18)
+        t = ((q[g] - a) @ (b - a)) / max(length**2, _TINY_M2)
         cover = float(np.clip(t.max(), 0, 1) - np.clip(t.min(), 0, 1))
         uncovered += max(length * (1.0 - cover) - 2 * m.tau, 0.0)
-        slack = m.tau / max(length, 1e-9)
+        slack = m.tau / max(length, _TINY_M)
         lo, hi = -slack, 1 + slack
         if not merge_ends:  # the closing corner is drawn through (`CLOSURE_FRACTION`)
             if i == 0:
-                lo = -max(slack, closing / max(length, 1e-9))
+                lo = -max(slack, closing / max(length, _TINY_M))
             if i == k - 1:
-                hi = 1 + max(slack, closing / max(length, 1e-9))
+                hi = 1 + max(slack, closing / max(length, _TINY_M))
         near = a + np.clip(t, lo, hi)[:, None] * (b - a)
         resid[g - first] = np.minimum(resid[g - first], np.linalg.norm(q[g] - near, axis=1))
         travel += float(np.sum(np.abs(np.diff(t)))) * length
@@ -355,7 +380,7 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
 
 def fit_polygon(ctx: Context, corners: int) -> Hypothesis | None:
     """The cheapest closed convex polygon with ``corners`` corners (its span: `boundary_span`)."""
-    kind = {3: "triangle", 4: "square"}[corners]
+    kind = POLYGON_KINDS[corners]
     mask = _closed(ctx, _candidates(ctx, corners), CLOSED_TURNS)
     found: list[Hypothesis] = []
     for pieces, merge in ((corners, False), (corners + 1, True)):
@@ -421,7 +446,7 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
     order = (jj > ii) & (bb > jj)
     ii, jj, bb = ii[order], jj[order], bb[order]
     cos_max = np.cos(np.radians(CROSS_MIN_ANGLE_DEG))
-    for a in range(n - 3):
+    for a in range(n - CROSS_POINTS + 1):
         if not np.any(np.isfinite(ctx.outside[a])):
             continue
         ok = (ii > a) & np.isfinite(ctx.outside[a][bb])
@@ -436,13 +461,13 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
             t1 = (r[:, 0] * d2[:, 1] - r[:, 1] * d2[:, 0]) / den
             t2 = (r[:, 0] * d1[:, 1] - r[:, 1] * d1[:, 0]) / den
         n1, n2 = np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1)
-        cos = np.abs(np.sum(d1 * d2, axis=1)) / np.maximum(n1 * n2, 1e-12)
+        cos = np.abs(np.sum(d1 * d2, axis=1)) / np.maximum(n1 * n2, _TINY)
         longer = np.maximum(n1, n2)
         gap = np.linalg.norm(t.end[j, b] - t.start[a, i], axis=1)
         lift = np.linalg.norm(t.start[j, b] - t.end[a, i], axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
             s1, s2 = m.tau / n1, m.tau / n2  # one tolerance, as a fraction of each stroke
-        good = ((np.abs(den) > 1e-12) & (t1 >= -s1) & (t1 <= 1 + s1) & (t2 >= -s2)
+        good = ((np.abs(den) > _TINY) & (t1 >= -s1) & (t1 <= 1 + s1) & (t2 >= -s2)
                 & (t2 <= 1 + s2) & (cos < cos_max) & (gap >= CLOSURE_FRACTION * longer)
                 & (lift >= CLOSURE_FRACTION * longer))
         if not good.any():
@@ -456,7 +481,7 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
         return None
     _, a, i_, j_, b = best
     fig_resid = float(t.cost[a, i_] + moves[i_, j_] + t.cost[j_, b])
-    fig = fig_resid + 8 * ctx.price
+    fig = fig_resid + CROSS_PARAMS * ctx.price
     geometry = CrossFit(np.stack([t.start[a, i_], t.end[a, i_]]),
                         np.stack([t.start[j_, b], t.end[j_, b]]))
     return Hypothesis("cross", None, None, a, b, float(ctx.outside[a, b] + fig), fig,
@@ -516,7 +541,7 @@ def fit_wave(ctx: Context) -> Hypothesis | None:
     m = ctx.measure
     mask = _candidates(ctx, WAVE_MIN_SWEEPS)
     best: Hypothesis | None = None
-    floor = (4 + WAVE_MIN_SWEEPS - 1) * ctx.price
+    floor = (WAVE_PARAMS + WAVE_MIN_SWEEPS - 1) * ctx.price
     for a, b in zip(*np.nonzero(mask), strict=True):
         a, b = int(a), int(b)
         if best is not None and ctx.outside[a, b] + floor >= best.cost_m:
@@ -528,7 +553,7 @@ def fit_wave(ctx: Context) -> Hypothesis | None:
             continue
         # one axis for all sweeps, or (a hand waving traces flat loops) a line per sweep
         cost, _ = m.path_cost(m.rho(resid, slice(a, b + 1)), a)
-        fig = cost + (4 + count - 1) * ctx.price
+        fig = cost + (WAVE_PARAMS + count - 1) * ctx.price
         ends = [a + x for x in turns]
         zigzag = float(sum(ctx.tables.line_cost[ends[k], ends[k + 1]] for k in range(count)))
         points = on_axis[turns]
@@ -558,7 +583,7 @@ def ellipse_cost(ctx: Context, first: int, last: int) -> tuple[float, Ellipse, N
     m = ctx.measure
     pts = m.q[first:last + 1]
     e = fit_ellipse(pts)
-    if e is None or e.semi_axes.max() > 2.0 * float(np.ptp(pts, axis=0).max()) + 1e-9:
+    if e is None or e.semi_axes.max() > 2.0 * float(np.ptp(pts, axis=0).max()) + _TINY_M:
         return None
     ang = e.angles(pts)
     rho = m.rho(e.distance(pts), slice(first, last + 1))
@@ -574,19 +599,19 @@ def ellipse_cost(ctx: Context, first: int, last: int) -> tuple[float, Ellipse, N
 def fit_circle(ctx: Context) -> Hypothesis | None:
     """The cheapest closed round figure (an ellipse, which keeps the demonstrated w:h), with
     its span (`boundary_span`)."""
-    mask = _closed(ctx, _candidates(ctx, 5), CLOSED_TURNS)
+    mask = _closed(ctx, _candidates(ctx, ELLIPSE_PARAMS - 1), CLOSED_TURNS)
     found: list[Hypothesis] = []
     least = np.inf
     cutoff = SPAN_CUTOFF * span_temperature(ctx)
     for a, b in zip(*np.nonzero(mask), strict=True):
         a, b = int(a), int(b)
-        if ctx.outside[a, b] + 6 * ctx.price >= least + cutoff:
+        if ctx.outside[a, b] + ELLIPSE_PARAMS * ctx.price >= least + cutoff:
             continue
         got = ellipse_cost(ctx, a, b)
         if got is None:
             continue
         cost, e, ang = got
-        fig = cost + 6 * ctx.price
+        fig = cost + ELLIPSE_PARAMS * ctx.price
         total = float(ctx.outside[a, b] + fig)
         if total >= least + cutoff:
             continue
@@ -613,11 +638,11 @@ def fit_other(ctx: Context) -> Hypothesis | None:
                       - ctx.outside[a, b]), 0.0, FreeFit(ctx.measure.q[a:b + 1]), ((a, b),))
 
 
+# each model's fitter, in the order the models are tried
 FITTERS: dict[str, Callable[[Context], Hypothesis | None]] = {
     "line": fit_line,
     "circle": fit_circle,
-    "triangle": lambda ctx: fit_polygon(ctx, 3),
-    "square": lambda ctx: fit_polygon(ctx, 4),
+    **{kind: partial(fit_polygon, corners=k) for k, kind in POLYGON_KINDS.items()},
     "cross": fit_cross,
     "wave": fit_wave,
     "other": fit_other,
