@@ -10,7 +10,8 @@ it (a group: consecutive lines, no blank line between).
 Flags a constant with no comment, a constant whose comment names clips (``a9_s1_t1``) and no
 wider basis (`WIDER_BASIS`), and a number literal inside a function body other than
 `PLAIN_NUMBERS` (an index, a slice bound, an ``axis=``, an array's shape, a ``round``'s digits
-and a message's text are no quantity and are not flagged, `_no_quantity`).
+and a message's text are no quantity and are not flagged, `_no_quantity`; nor are the
+coefficients of a published formula, `FORMULAS`).
 Without modules it audits `MODULES`. ``--check`` exits 1 when anything is flagged."""
 
 from __future__ import annotations
@@ -40,10 +41,15 @@ CLIP = re.compile(r"\ba\d+_s\d+_t\d+\b")
 WIDER_BASIS = re.compile(
     r"\d+\s+(?:\w+\s+){0,3}(?:clips|paths|logs|runs|recordings|subjects)"
     r"|\bs\d\s*(?:-|to)\s*s\d\b|robotlib\.gesture\.evaluate|robotlib evaluate|\.toml\b"
-    r"|geometr|physic|description length|noise|jitter|fraction of|tolerance|\bprice",
+    r"|geometr|physic|description length|noise|jitter|fraction of|figure.s (?:own )?size"
+    r"|tolerance|\bprice",
     re.IGNORECASE)
 # the numbers a formula may hold without a name: nothing, one, two, a half, minus one
 PLAIN_NUMBERS = frozenset({0, 1, 2, 0.5, -1})
+# Functions that write out a published formula, whose numbers are its coefficients, not
+# choices: Ramanujan's perimeter of an ellipse (1914), the direct least-squares ellipse
+# (Fitzgibbon, Pilu and Fisher 1999; Halir and Flusser 1998) with the conic's discriminant.
+FORMULAS = {"robotlib/gesture/ellipse.py": ("perimeter", "fit_ellipse")}
 
 
 @dataclass(frozen=True)
@@ -185,6 +191,8 @@ def literals(path: Path, name: str) -> list[Literal]:
     found = []
     for fn in ast.walk(tree):
         if not isinstance(fn, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda):
+            continue
+        if getattr(fn, "name", None) in FORMULAS.get(name, ()):
             continue
         body: list[ast.AST] = [fn.body] if isinstance(fn, ast.Lambda) else list(fn.body)
         for node in _own_nodes(body):
