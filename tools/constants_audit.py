@@ -3,16 +3,12 @@ on: the rule that a constant says both, checked (issue 30).
 
     python tools/constants_audit.py [MODULE.py ...] [--json] [--check]
 
-Lists each module-level UPPER_CASE constant (a leading underscore allowed) with its value and
-the comment attached to it: the statement's trailing comment and the comment block right above
-it; a constant without a trailing comment also takes the block above the constants just before
-it (a group: consecutive lines, no blank line between).
-Flags a constant with no comment, a constant whose comment names clips (``a9_s1_t1``) and no
-wider basis (`WIDER_BASIS`), and a number literal inside a function body other than
-`PLAIN_NUMBERS` (an index, a slice bound, an ``axis=``, an array's shape, a ``round``'s digits
-and a message's text are no quantity and are not flagged, `_no_quantity`; nor are the
-coefficients of a published formula, `FORMULAS`).
-Without modules it audits `MODULES`. ``--check`` exits 1 when anything is flagged."""
+Lists each module-level UPPER_CASE constant of `MODULES` (or of the modules given) with its
+value and its comment (`constants`: the trailing one and the block above, shared by a group).
+Flags a constant with no comment, one whose comment names clips (``a9_s1_t1``) and no wider
+basis (`WIDER_BASIS`), and a number in a function body other than `PLAIN_NUMBERS` that is a
+quantity (`_no_quantity`) outside a published formula (`FORMULAS`). ``--check`` exits 1 when
+anything is flagged."""
 
 from __future__ import annotations
 
@@ -98,7 +94,11 @@ def one_clip_basis(comment: str) -> bool:
 
 
 def constants(path: Path, name: str) -> list[Constant]:
-    """The module-level constants of the module at ``path`` (reported as ``name``)."""
+    """The module-level UPPER_CASE constants (a leading underscore allowed) of the module at
+    ``path`` (reported as ``name``), each with the comment attached to it: the statement's
+    trailing comment and the comment block right above it; a constant without a trailing
+    comment also takes the block above the constants just before it (a group: consecutive
+    lines, no blank line between)."""
     source = path.read_text()
     lines = source.splitlines()
     comments = _comments(source)
