@@ -105,13 +105,14 @@ SPAN_TEMPERATURE_PARAMS = 2.0
 SPAN_CUTOFF = 4.0  # candidates dearer than this many temperatures weigh under 2 %: not kept
 # The mean is over the cheapest split's neighbourhood: candidates whose ends lie within this
 # many points of its ends. Further off they belong to another explanation (a second loop, the
-# fall back to rest), and a mean between two explanations is neither (a9_s1_t1's circle of
-# frames 35-44 was cut 35-52 by the mean over all candidates). The neighbourhood is the length
-# of the shortest figure people draw, a swipe: its drawing part spans a median of 4 steps (3
-# to 8) over the 32 swipes of s1-s4 at 15 fps, 0.27 s (python -m robotlib.gesture.evaluate);
-# an end moved further than a whole swipe explains another stretch of the path. Measured on
-# the 111 true hand paths of s1-s4 (the same command): 3, 4 and 6 points read the same 105
-# clips right, the parts of 15 and 10 clips moving by a frame or two at 3 and 6.
+# fall back to rest), and a mean between two explanations is neither (an earlier reader's mean
+# over all candidates cut a9_s1_t1's circle of frames 35-44 to 35-52). The neighbourhood is the
+# length of the shortest figure people draw, a swipe: its drawing part spans a median of 4
+# steps (3 to 8) over the 32 swipes of s1-s4 at 15 fps, 0.27 s (python -m
+# robotlib.gesture.evaluate); an end moved further than a whole swipe explains another stretch
+# of the path. Measured on the 111 true hand paths of s1-s4 (the same command): 3, 4, 6 points
+# and no window at all read the same 105 clips right; the parts of 15, 10 and 15 clips move by
+# a frame or two from those at 4 (and with no window a scripted square's by one frame).
 SPAN_WINDOW_POINTS = 4
 _POLYGON_CANDIDATES = 12  # the cheapest chains per polygon model that are checked exactly
 # The parameters of each figure, as `Hypothesis` counts them: a stroke's two end points, an
