@@ -34,9 +34,7 @@ from robotlib.pipeline.pen_reach import comfortable_region
 from robotlib.robots import Arm, load_robot
 from vision.stick_figure import stick_directions
 
-# free border kept inside the comfortable region: one reader's least tolerance
-# (`robotlib.gesture.models.TAU_FLOOR_M`), so the ink's wobble stays in the region
-REGION_MARGIN_M = 0.01
+REGION_MARGIN_M = 0.01  # free border kept inside the comfortable region
 
 
 def arm_length_m() -> tuple[float, float]:

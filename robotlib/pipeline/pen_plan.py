@@ -18,27 +18,26 @@ from numpy.typing import ArrayLike, NDArray
 from robotlib.arc_length import resample_by_arc_length
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
-from robotlib.pipeline.pen_reach import REACH_TOLERANCE_M, pen_ik
+from robotlib.pipeline.pen_reach import pen_ik
 from robotlib.pipeline.records import Targets
 from robotlib.robots import Arm
 
 # Between two targets the joints move on their own, so the pen strays from the stroke's
 # chord by about half the targets' spacing: targets 4 mm apart made the ink zigzag ~2 mm
 # across a triangle's side (the figure level on a11_s1_t2: ink against plan 0.125, ink 9%
-# longer than planned). The spacing is therefore twice `REACH_TOLERANCE_M`: the pen strays
-# between targets no further than each target is reached to (on the same clip, ink against
-# plan 0.038, ink 2% longer).
-TRACE_STEP_M = 2 * REACH_TOLERANCE_M
-# A pen-up move runs ``CLEARANCE_M`` of air above the board (`lift_height`), a centimetre: ten
-# reach tolerances, so that a move straying half its targets' spacing (`MOVE_STEP_M`, equal to
-# the clearance) stays half the clearance clear of the board. Chosen, not tuned.
-CLEARANCE_M = 0.01
-MOVE_STEP_M = CLEARANCE_M
-# The pen goes down onto a stroke's start, and up from its end, along its line in this many
-# steps: the Nao's lift of 2 cm (`lift_height`: half the pen's 2 cm travel and the clearance,
-# robotlib/robots/data/nao-v32.toml) in steps of 5 mm, half a pen-up move's spacing. Chosen,
-# not tuned.
+# longer than planned). Along a stroke the targets are therefore twice the pen's reach
+# tolerance apart (`pen_reach.REACH_TOLERANCE_M`, 1 mm): the pen strays between targets no
+# further than each target is reached to (on the same clip, ink against plan 0.038, 2% longer).
+# A pen-up move runs `CLEARANCE_M` of air above the board (`lift_height`), a centimetre, ten
+# reach tolerances; its targets are a clearance apart (`MOVE_STEP_M`), so that straying half
+# their spacing it stays half the clearance clear of the board. The pen goes down onto a
+# stroke's start, and up from its end, in `DESCENT_STEPS`: the Nao's lift of 2 cm (half the
+# pen's 2 cm travel and the clearance, robotlib/robots/data/nao-v32.toml) in steps of 5 mm,
+# half a pen-up move's spacing. The three last are chosen, not tuned.
+TRACE_STEP_M = 0.002
+MOVE_STEP_M = 0.01
 DESCENT_STEPS = 4
+CLEARANCE_M = 0.01
 
 
 @dataclass(frozen=True, eq=False)
