@@ -42,6 +42,7 @@ def arm_length_m() -> tuple[float, float]:
     return load_robot("demonstrator").arm("right").segment_lengths()
 
 
+# the demonstrator model's arm, shoulder to wrist (robotlib/robots/data/demonstrator.toml)
 ARM_LENGTH_M = float(sum(arm_length_m()))
 
 
