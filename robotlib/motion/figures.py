@@ -372,14 +372,25 @@ def make_figure(
     return ArmMotion(times, upper, lower, source, fps, wrist_board_m=wrist)
 
 
+def rest_frames(fps: float) -> tuple[int, int]:
+    """(hold, move): the frames the arm hangs (`REST_HOLD_S`) and the frames it takes to rise
+    or fall (`REST_MOVE_S`) at ``fps``, as a figure from rest has them at each end."""
+    return max(1, int(round(REST_HOLD_S * fps))), max(2, int(round(REST_MOVE_S * fps)))
+
+
+def eased_fractions(frames: int) -> NDArray[np.float64]:
+    """(frames,) fractions strictly between 0 and 1, eased by smoothstep 3s^2 - 2s^3: how far
+    along a move each of its frames is."""
+    s = np.arange(1, frames + 1) / (frames + 1)
+    return np.asarray(3 * s**2 - 2 * s**3)
+
+
 def _from_rest(upper: NDArray[np.float64], lower: NDArray[np.float64], uv: NDArray[np.float64],
                fps: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Prepend a hang and a rise, append a fall and a hang: each segment turns along the great
-    circle between hanging and the figure's end poses, eased by smoothstep 3s^2 - 2s^3."""
-    hold = max(1, int(round(REST_HOLD_S * fps)))
-    move = max(2, int(round(REST_MOVE_S * fps)))
-    s = np.arange(1, move + 1) / (move + 1)
-    eased = 3 * s**2 - 2 * s**3
+    circle between hanging and the figure's end poses, eased (`eased_fractions`)."""
+    hold, move = rest_frames(fps)
+    eased = eased_fractions(move)
     down = np.asarray(HANGING)
     rest = np.repeat(down[None], hold, axis=0)
     parts_u = [rest, slerp(down, upper[0], eased), upper, slerp(upper[-1], down, eased), rest]
