@@ -13,6 +13,7 @@ from robotlib.commands.shared.options import SubParsers, add_force, add_live, fr
 from robotlib.common.errors import BadInput
 from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion.figures import FIGURES
+from robotlib.motion.program import parse_program
 from robotlib.pipeline.config import LEVELS, ImitationConfig
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure_step import SOURCES
@@ -34,10 +35,32 @@ def add_common(p: argparse.ArgumentParser) -> None:
     add_force(p)
 
 
-def add_demonstration(p: argparse.ArgumentParser) -> None:
+def figure_program(text: str) -> str:
+    """A figure or a program of figures (`robotlib.motion.program.parse_program`)."""
+    try:
+        parse_program(text)
+    except BadInput as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
+def add_demonstration(p: argparse.ArgumentParser, several: bool = False) -> None:
+    """The demonstration's options (``several``: a program of figures, recordings repeated)."""
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--figure", choices=FIGURES)
-    src.add_argument("--motion", type=Path, help="a recorded motion: .bvh, .c3d or .trc")
+    if several:
+        src.add_argument("--figure", type=figure_program, metavar="PROGRAM",
+                         help=f"a figure ({', '.join(FIGURES)}) or a program of them drawn in "
+                              "order, side by side: KIND[*N][:key=value,...] joined by commas "
+                              "(circle,line-left; circle*3)")
+        src.add_argument("--motion", type=Path, action="append",
+                         help="a recorded motion: .bvh, .c3d or .trc; repeated, the "
+                              "recordings are done one after another, each from rest to rest")
+        p.add_argument("--no-rest-between", action="store_true",
+                       help="a program's arm turns straight from one figure to the next "
+                            "instead of resting (hanging) between them")
+    else:
+        src.add_argument("--figure", choices=FIGURES)
+        src.add_argument("--motion", type=Path, help="a recorded motion: .bvh, .c3d or .trc")
     p.add_argument("--markers", help="ROLE=NAME,... names of the recording's points "
                    "(roles: right_shoulder, right_elbow, right_wrist, left_shoulder, pelvis)")
     p.add_argument("--noise", type=float, default=2.0, metavar="SIGMA",
@@ -74,7 +97,7 @@ def add_level(p: argparse.ArgumentParser) -> None:
 
 def register(sub: SubParsers) -> None:
     p = sub.add_parser("imitate", help="watch a demonstration and redraw it", description=__doc__)
-    add_demonstration(p)
+    add_demonstration(p, several=True)
     add_level(p)
     add_common(p)
     p.add_argument("--board-offset-m", type=float, default=0.0, metavar="DX",
@@ -145,8 +168,13 @@ def live_options(args: argparse.Namespace) -> object:
 def config_from_args(args: argparse.Namespace) -> ImitationConfig:
     if args.markers and not args.motion:
         raise BadInput("--markers names the points of a --motion recording")
+    motions = args.motion or []
+    if args.no_rest_between and args.figure is None:
+        raise BadInput("--no-rest-between applies to a --figure program")
     return ImitationConfig(
-        figure=args.figure, motion_path=args.motion, markers=args.markers,
+        figure=args.figure, motion_path=motions[0] if motions else None,
+        more_motions=tuple(motions[1:]), rest_between=not args.no_rest_between,
+        markers=args.markers,
         perception=args.perception, robot=args.robot, backend=args.backend,
         inverse=args.inverse, seed=args.seed, colour_table=args.colour_table,
         inverse_models=args.inverse_models, noise_sigma=args.noise,

@@ -24,6 +24,7 @@ from robotlib.common.input_files import check_input_file
 from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion import check_motion_path
 from robotlib.motion.figures import FIGURES
+from robotlib.motion.program import parse_program
 from robotlib.pipeline.inverse import INVERSE_MODELS
 from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.robots import load_robot
@@ -59,8 +60,12 @@ MAX_FPS = 240.0
 
 @dataclass(frozen=True)
 class ImitationConfig:
-    figure: str | None = "circle"  # a scripted figure (robotlib.motion.figures.FIGURES)
+    figure: str | None = "circle"  # a scripted figure (robotlib.motion.figures.FIGURES), or
+    # a program of them (robotlib.motion.program.parse_program: "circle*3", "line-left,circle")
     motion_path: Path | None = None  # or a recorded motion (.bvh, .c3d, .trc)
+    more_motions: tuple[Path, ...] = ()  # recordings done after ``motion_path``, one after
+    # another (robotlib.motion.program.compose_motions)
+    rest_between: bool = True  # a scripted program's arm rests between two figures
     markers: str | None = None  # ROLE=NAME,... for recordings
     perception: str = "perspective"
     robot: str = "nao"
@@ -89,7 +94,12 @@ class ImitationConfig:
 
     def __post_init__(self) -> None:
         if self.figure is not None and self.figure not in FIGURES:
-            raise BadInput(f"unknown figure {self.figure!r}; choose one of {', '.join(FIGURES)}")
+            parse_program(self.figure)
+        object.__setattr__(self, "more_motions", tuple(Path(p) for p in self.more_motions))
+        if self.more_motions and self.motion_path is None:
+            raise BadInput("recordings to compose follow a first --motion")
+        if not isinstance(self.rest_between, bool):
+            raise BadInput(f"rest_between is true or false, got {self.rest_between!r}")
         if self.fps is None:
             object.__setattr__(self, "fps", default_scene(
                 recording=self.motion_path is not None).camera_fps)
@@ -150,10 +160,11 @@ class ImitationConfig:
     def check_files(self, motion: bool = True) -> ImitationConfig:
         """Raise BadInput unless the files this run reads exist (``motion``: the recording
         too; a replay reads its frames from the log instead). Returns self."""
-        if motion and self.motion_path is not None:
-            if os.path.lexists(self.motion_path):  # what is there, then its format
-                check_input_file(self.motion_path, "--motion")
-            check_motion_path(self.motion_path)
+        if motion:
+            for path in self.motion_paths:
+                if os.path.lexists(path):  # what is there, then its format
+                    check_input_file(path, "--motion")
+                check_motion_path(path)
         for name in ("colour_table", "inverse_models"):
             path = getattr(self, name)
             if path is not None:
@@ -167,9 +178,15 @@ class ImitationConfig:
         return float(self.fps)
 
     @property
+    def motion_paths(self) -> tuple[Path, ...]:
+        """The recordings, in the order done (none for a scripted figure)."""
+        return () if self.motion_path is None else (self.motion_path, *self.more_motions)
+
+    @property
     def name(self) -> str:
-        """The demonstration's name: the figure or the motion file's."""
-        return self.figure or (self.motion_path.name if self.motion_path else "replay")
+        """The demonstration's name: the figure (program) or the motion files', joined by +."""
+        return self.figure or (" + ".join(p.name for p in self.motion_paths)
+                               if self.motion_path else "replay")
 
     @property
     def inverse_workspace(self) -> str:
@@ -179,6 +196,7 @@ class ImitationConfig:
 
     def to_json(self) -> str:
         d = asdict(self)
+        d["more_motions"] = [str(p) for p in self.more_motions]
         return json.dumps({k: str(v) if isinstance(v, Path) else v for k, v in d.items()},
                           sort_keys=True)
 
@@ -197,6 +215,8 @@ class ImitationConfig:
         for k in ("motion_path", "colour_table", "inverse_models"):
             if d.get(k) is not None:
                 d[k] = Path(d[k])
+        if isinstance(d.get("more_motions"), list):
+            d["more_motions"] = tuple(Path(p) for p in d["more_motions"])
         try:
             return cls(**{k: v for k, v in d.items() if k in known})
         except TypeError as exc:

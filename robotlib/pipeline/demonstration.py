@@ -1,6 +1,7 @@
 """The demonstration: the demonstrator's motion and its ground truth, frame by frame.
 
-A scripted figure (`robotlib.motion.figures`) or a recorded human motion (BVH, C3D, TRC), with
+A scripted figure or program of them (`robotlib.motion.program`) or recorded human motions
+(BVH, C3D, TRC; several are done one after another), with
 the registration phase first (the arm stretched out in the image plane for 10 frames, thesis
 Fig. 4.13) and the turn to the first pose after it; the puppet's joints that make each frame's
 arm directions; the true stick figure; the wrist path; which frames are the demonstration.
@@ -14,7 +15,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.common.errors import BadInput
-from robotlib.motion import ArmMotion, FigureSpec, load_motion, make_figure, with_registration
+from robotlib.motion import ArmMotion, load_motion, with_registration
+from robotlib.motion.program import compose_motions, make_program, parse_program
 from robotlib.motion.puppet import puppet_joints
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.robots import load_robot
@@ -67,12 +69,16 @@ def demonstration(config: ImitationConfig) -> Demonstration:
     """The configured demonstration, with the registration phase first."""
     arm = load_robot("demonstrator").arm("right")
     if config.motion_path is not None:
-        motion = load_motion(config.motion_path, markers=config.markers,
-                             fps=config.camera_fps, phase_s=config.phase / config.camera_fps,
-                             frame=config.motion_frame, segments_m=arm.segment_lengths())
+        motion = compose_motions([
+            load_motion(path, markers=config.markers, fps=config.camera_fps,
+                        phase_s=config.phase / config.camera_fps, frame=config.motion_frame,
+                        segments_m=arm.segment_lengths()) for path in config.motion_paths],
+            config.camera_fps)
     elif config.figure is not None:
-        motion = make_figure(FigureSpec(kind=config.figure, seed=config.seed,
-                                        from_rest=config.from_rest), fps=config.camera_fps)
+        motion = make_program(parse_program(config.figure, seed=config.seed,
+                                            from_rest=config.from_rest,
+                                            rest_between=config.rest_between),
+                              fps=config.camera_fps)
     else:
         raise BadInput("give a figure or a motion file")
     n_motion = len(motion.times_s)

@@ -21,9 +21,10 @@ from numpy.typing import ArrayLike, NDArray
 from robotlib.arc_length import resample_by_arc_length
 from robotlib.backends.world import BoardPose, PenTrace, runs
 from robotlib.common.errors import BadInput
-from robotlib.gesture import FigureName, pen_down_strokes, read_gesture, recognise_strokes
-from robotlib.motion import FigureSpec
+from robotlib.gesture import FigureName, pen_down_strokes, recognise_strokes
+from robotlib.gesture.program import InkProgram, read_ink_program, read_program
 from robotlib.motion.figures import figure_truth
+from robotlib.motion.program import parse_program
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration
 
@@ -189,6 +190,17 @@ class Drawing:
     # `loop_shape_error`: a closed demonstrated drawing's shape error with its start free
     loop_shape_error: float | None = None
     no_drawing_reason: str | None = None  # why the robot drew nothing (None: it drew)
+    # several figures (`robotlib.gesture.program`): the demonstration read as a program
+    # (`Program.as_json`, its ``text`` and `Layout.as_dict`), the robot's ink read as one by
+    # the same recogniser, and a scripted program's truth (each figure's kind, direction,
+    # corners, in order); a single figure is a program of one
+    program: list[dict[str, object]] | None = None
+    program_text: str | None = None
+    layout: dict[str, object] | None = None
+    robot_program: list[dict[str, object]] | None = None
+    robot_program_text: str | None = None
+    robot_layout: dict[str, object] | None = None
+    true_program: list[dict[str, object]] | None = None
 
     @property
     def demo_class(self) -> str | None:
@@ -323,12 +335,17 @@ def reference_drawing(demo: Demonstration) -> tuple[NDArray[np.float64] | None, 
     path = demo.wrist_body_m.copy()
     path[~demo.performed] = np.nan
     try:
-        reading = read_gesture(path, demo.in_air)
+        program = read_program(path, demo.in_air)
     except BadInput:
         return board_uv(demo.wrist_body_m[demo.performed]), "every performed frame (no " \
             "drawing part could be read from the true hand path)"
-    part = reading.part
-    return joined(pen_down_strokes(reading)), (
+    if len(program.readings) > 1:
+        parts = ", ".join(f"{r.part.first}-{r.part.last}" for r in program.readings)
+        return joined(tuple(s for f in program.strokes(False) for s in f)), (
+            f"the drawing parts read from the true hand path (frames {parts}, pen-down "
+            "strokes), each on its fitted plane, laid out on the first one's")
+    part = program.readings[0].part
+    return joined(pen_down_strokes(program.readings[0])), (
         f"the drawing part read from the true hand path (frames {part.first}-{part.last}, "
         f"pen-down strokes) on its fitted plane")
 
@@ -347,12 +364,32 @@ def ink_figure(strokes: tuple[NDArray[np.float64], ...]) -> dict[str, object] | 
     return figure
 
 
+def ink_program(strokes: tuple[NDArray[np.float64], ...]) -> InkProgram | None:
+    """The robot's ink read as a program (`read_ink_program`); None when there is no ink to
+    read."""
+    try:
+        return read_ink_program(strokes)
+    except BadInput:
+        return None
+
+
+def true_program(config: ImitationConfig) -> list[dict[str, object]] | None:
+    """A scripted program's truth: each figure's kind, direction and corners, in order."""
+    if config.figure is None or config.motion_path is not None:
+        return None
+    return [{"kind": k, "direction": d, "corners": c}
+            for k, d, c in parse_program(config.figure, from_rest=config.from_rest).truth()]
+
+
 def true_figure(demo: Demonstration, config: ImitationConfig) -> dict[str, object] | None:
-    """A scripted figure's truth: what it should be read as, and its drawing frames."""
+    """A scripted figure's truth: what it should be read as, and its drawing frames (None for
+    a program of several figures: `true_program`)."""
     if not demo.scripted or config.figure is None or not demo.drawing.any():
         return None
-    kind, direction, corners = figure_truth(FigureSpec(kind=config.figure,
-                                                       from_rest=config.from_rest))
+    specs = parse_program(config.figure, from_rest=config.from_rest).specs
+    if len(specs) > 1:
+        return None
+    kind, direction, corners = figure_truth(specs[0])
     frames = np.flatnonzero(demo.drawing)
     return {"kind": kind, "direction": direction, "corners": corners,
             "segment": [int(frames[0]), int(frames[-1])]}

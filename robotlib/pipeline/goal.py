@@ -1,6 +1,6 @@
 """The path and figure levels' steps (DESIGN.md §14), as the ``path`` and ``figure`` chains
 run them (`robotlib.pipeline.reproduce`): `perceived_hand_path` -> `read_hand_path` ->
-`board_strokes` -> `plan_pen_of`, and `target_demo_frames` for the metrics.
+`program_strokes` -> `board_strokes` -> `plan_pen_of`, and `target_demo_frames` for the metrics.
 
 The perceived segment lengths are a ratio only (pixels, or registration units): the hand path
 is scaled to the demonstrator model's arm (`ARM_LENGTH_M`), the size the recogniser's
@@ -19,15 +19,8 @@ from numpy.typing import NDArray
 from robotlib.arc_length import cumulative_arc_length
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
-from robotlib.gesture import (
-    GestureReading,
-    Placement,
-    Region,
-    hand_path,
-    pen_down_strokes,
-    place_in_region,
-    read_gesture,
-)
+from robotlib.gesture import GestureReading, Placement, Region, hand_path, place_in_region
+from robotlib.gesture.program import ProgramReading, read_program
 from robotlib.pipeline.config import FIGURE, PATH
 from robotlib.pipeline.pen_plan import PenPlan, lift_height, plan_pen
 from robotlib.pipeline.pen_reach import comfortable_region
@@ -63,80 +56,133 @@ def perceived_hand_path(sticks: NDArray[np.float64], performed: NDArray[np.bool_
     return path
 
 
-def read_hand_path(path_m: NDArray[np.float64], in_air: bool = False) -> GestureReading:
-    """The hand path's reading (the drawing part, its plane and its figure; ``in_air`` for a
-    recording, `robotlib.gesture.read_gesture`); BadInput when no drawing can be read."""
+def read_hand_path(path_m: NDArray[np.float64], in_air: bool = False) -> ProgramReading:
+    """The hand path's reading as a program (each figure's drawing part, plane and figure;
+    ``in_air`` for a recording, `robotlib.gesture.program.read_program`: a path without a rest
+    between figures is read as one, as `robotlib.gesture.read_gesture` reads it); BadInput when
+    no drawing can be read."""
     try:
-        return read_gesture(path_m, in_air)
+        return read_program(path_m, in_air)
     except BadInput as exc:
         raise BadInput(f"no drawing could be read from the perceived hand path: {exc}") from None
+
+
+#: Each figure's strokes of a program, in order (each (K, 2), board metres).
+ProgramStrokes = tuple[tuple[NDArray[np.float64], ...], ...]
 
 
 @dataclass(frozen=True, eq=False)
 class BoardStrokes:
     """The strokes to draw (as read: ``drawn_from`` "path" or "figure"), on the demonstrator's
-    drawing plane and placed in the comfortable region of the robot's board."""
+    drawing plane and placed in the comfortable region of the robot's board, figure by
+    figure."""
 
     drawn_from: str  # PATH or FIGURE (the figure level falls back to the path for `other`)
-    strokes_uv_m: tuple[NDArray[np.float64], ...]  # on the demonstrator's drawing plane
+    figure_strokes_uv_m: ProgramStrokes  # each figure's, laid out on the demonstrator's plane
     region: Region
-    placement: Placement  # the strokes on the robot's board
+    placements: tuple[Placement, ...]  # each figure's strokes on the robot's board
     board: BoardPose
 
+    @property
+    def strokes_uv_m(self) -> tuple[NDArray[np.float64], ...]:
+        """Every figure's strokes in the order drawn."""
+        return tuple(s for f in self.figure_strokes_uv_m for s in f)
 
-def board_strokes(arm: Arm, reading: GestureReading, board: BoardPose, figure: bool
+    @property
+    def placement(self) -> Placement:
+        """Every figure's strokes on the robot's board, in the order drawn (one scale)."""
+        first = self.placements[0]
+        return Placement(tuple(s for p in self.placements for s in p.strokes), first.scale,
+                         first.centre_in_m, first.centre_out_m)
+
+
+def program_strokes(program: ProgramReading, figure: bool) -> tuple[ProgramStrokes, str]:
+    """Each figure's strokes to draw and what they are drawn from: the clean figures'
+    (``figure``; the path's for a figure read as ``other``: FIGURE only when every figure is
+    clean) or the path's pen-down strokes (PATH), laid out as demonstrated."""
+    clean = figure and all(r.figure.kind != "other" for r in program.readings)
+    return program.strokes(figure), FIGURE if clean else PATH
+
+
+def board_strokes(arm: Arm, strokes: ProgramStrokes, board: BoardPose, drawn_from: str
                   ) -> BoardStrokes:
-    """The reading's strokes on the board: the clean figure's (``figure``; the path's for a
-    drawing read as ``other``) or the path's pen-down strokes (see the module doc)."""
-    if figure and reading.figure.kind != "other":
-        strokes, drawn_from = tuple(reading.figure.strokes), FIGURE
-    else:
-        strokes, drawn_from = pen_down_strokes(reading), PATH
+    """The program's strokes (each figure's, as `program_strokes` lays them out) placed on the
+    robot's board: all figures scaled and moved as one into the comfortable region, which
+    keeps their layout (`place_in_region` on the joined strokes), then split back into each
+    figure's placement."""
     region = comfortable_region(arm.robot.name, board, lift_height(arm))
-    return BoardStrokes(drawn_from, strokes, region,
-                        place_in_region(strokes, region, REGION_MARGIN_M), board)
+    joined = place_in_region([s for f in strokes for s in f], region, REGION_MARGIN_M)
+    placements, k = [], 0
+    for f in strokes:
+        placements.append(Placement(joined.strokes[k:k + len(f)], joined.scale,
+                                    joined.centre_in_m, joined.centre_out_m))
+        k += len(f)
+    return BoardStrokes(drawn_from, strokes, region, tuple(placements), board)
 
 
 @dataclass(frozen=True, eq=False)
 class GoalPlan:
-    """Steps 6-8 at the path and figure levels: the hand path read, the strokes drawn (as
-    read: ``drawn_from`` "path" or "figure"; and placed on the robot's board) and the pen's
-    targets."""
+    """Steps 6-8 at the path and figure levels: the hand path read (``program``; ``reading``
+    its first figure, a single figure's reading), the strokes drawn (as read: ``drawn_from``
+    "path" or "figure"; and placed on the robot's board) and the pen's targets."""
 
     hand_path_m: NDArray[np.float64]  # (N, 3), NaN outside the performed frames
-    reading: GestureReading
+    program: ProgramReading
     drawn_from: str  # PATH or FIGURE (the figure level falls back to the path for `other`)
-    strokes_uv_m: tuple[NDArray[np.float64], ...]  # on the demonstrator's drawing plane
-    region: Region
-    placement: Placement  # the strokes on the robot's board
-    board: BoardPose
+    placed: BoardStrokes
     pen: PenPlan
 
+    @property
+    def reading(self) -> GestureReading:
+        return self.program.readings[0]
 
-def plan_pen_of(arm: Arm, path_m: NDArray[np.float64], reading: GestureReading,
+    @property
+    def strokes_uv_m(self) -> tuple[NDArray[np.float64], ...]:
+        return self.placed.strokes_uv_m
+
+    @property
+    def region(self) -> Region:
+        return self.placed.region
+
+    @property
+    def placement(self) -> Placement:
+        return self.placed.placement
+
+    @property
+    def board(self) -> BoardPose:
+        return self.placed.board
+
+
+def plan_pen_of(arm: Arm, path_m: NDArray[np.float64], program: ProgramReading,
                 placed: BoardStrokes) -> GoalPlan:
     """The pen's plan for the placed strokes (`robotlib.pipeline.pen_plan`), with all that
     led to it."""
     pen = plan_pen(arm, placed.board, placed.placement.strokes)
-    return GoalPlan(path_m, reading, placed.drawn_from, placed.strokes_uv_m, placed.region,
-                    placed.placement, placed.board, pen)
+    return GoalPlan(path_m, program, placed.drawn_from, placed, pen)
 
 
 def target_demo_frames(plan: GoalPlan) -> NDArray[np.int64]:
-    """The demonstration frame each pen target stands for (M,): the pressing targets, in
-    order, map by their share of the ink's length onto the drawing part's frames by their
-    share of its path (exact at the path level, proportional for a clean figure); a target off
-    the board takes the frame of the pressing target nearest before it (the first ones, the
-    first's). This lines the robot's posture up with the demonstrator's (`reproduction`)."""
-    part, uv = plan.reading.part, plan.reading.path_uv_m
-    demo_arc = cumulative_arc_length(uv)
-    frames_of_part = np.arange(part.first, part.first + len(uv))
+    """The demonstration frame each pen target stands for (M,): each figure's pressing
+    targets, in order, map by their share of that figure's ink length onto its drawing part's
+    frames by their share of its path (exact at the path level, proportional for a clean
+    figure); a target off the board takes the frame of the pressing target nearest before it
+    (the first ones, the first's). This lines the robot's posture up with the demonstrator's
+    (`reproduction`)."""
     pressed = np.flatnonzero(plan.pen.pressed)
-    ink = plan.pen.uv_m[pressed]
-    ink_arc = cumulative_arc_length(ink, counted=np.diff(plan.pen.stroke[pressed]) == 0)
-    share = ink_arc / ink_arc[-1] if ink_arc[-1] > 0 else np.zeros_like(ink_arc)
-    at = share * demo_arc[-1]
-    mapped = np.rint(np.interp(at, demo_arc, frames_of_part)).astype(np.int64)
+    figure_of_stroke = np.repeat(np.arange(len(plan.placed.placements)),
+                                 [len(p.strokes) for p in plan.placed.placements])
+    mapped = np.zeros(len(pressed), dtype=np.int64)
+    for k, reading in enumerate(plan.program.readings):
+        mine = figure_of_stroke[plan.pen.stroke[pressed]] == k
+        if not mine.any():
+            continue
+        part, uv = reading.part, reading.path_uv_m
+        demo_arc = cumulative_arc_length(uv)
+        frames_of_part = np.arange(part.first, part.first + len(uv))
+        ink = plan.pen.uv_m[pressed[mine]]
+        ink_arc = cumulative_arc_length(ink, counted=np.diff(plan.pen.stroke[pressed[mine]]) == 0)
+        share = ink_arc / ink_arc[-1] if ink_arc[-1] > 0 else np.zeros_like(ink_arc)
+        mapped[mine] = np.rint(np.interp(share * demo_arc[-1], demo_arc, frames_of_part))
     out = np.empty(len(plan.pen.q), dtype=np.int64)
     last = mapped[0]
     j = 0

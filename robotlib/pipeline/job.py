@@ -118,7 +118,7 @@ def imitate(config: ImitationConfig, out: Path, write_log: bool = True,
     own files beside them); ``stream``: opens a live stream, once every input is read."""
     config.check_files()
     t_start = time.perf_counter()
-    inputs_read = [p for p in (config.motion_path, config.colour_table,
+    inputs_read = [p for p in (*config.motion_paths, config.colour_table,
                                config.inverse_models) if p is not None]
     out = check_output_folder(Path(out), names, force=force, inputs=inputs_read)
     demo = demonstration(config)

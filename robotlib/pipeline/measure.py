@@ -22,12 +22,14 @@ from robotlib.pipeline.drawing import (
     Drawing,
     compare,
     drawn_path,
+    ink_program,
     joined,
     no_ink_reason,
     reference_drawing,
     robot_drawing,
     shape_error_or_none,
     true_figure,
+    true_program,
 )
 from robotlib.pipeline.goal import perceived_hand_path, read_hand_path
 from robotlib.pipeline.metrics import (
@@ -63,19 +65,31 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     demo_uv, reference = reference_drawing(watched.demo)
     drawing = compare(demo_uv, path, strokes, planned, source, pen,
                       no_ink_reason(rep.execution.pen) if can_draw else None)
-    reading = None
+    program = None
     if plan is not None:
-        reading = plan.reading
+        program = plan.program
     else:
         with contextlib.suppress(BadInput):
-            reading = read_hand_path(perceived_hand_path(
+            program = read_hand_path(perceived_hand_path(
                 watched.perception.sticks, watched.demo.performed,
                 watched.perception.segment_lengths), in_air=watched.demo.in_air)
+    reading = None if program is None else program.readings[0]
+    perceived = None if program is None else (
+        joined(pen_down_strokes(program.readings[0])) if len(program.readings) == 1
+        else joined(tuple(s for f in program.strokes(False) for s in f)))
+    ink = None if drawing.no_drawing_reason is not None else ink_program(
+        drawing.robot_strokes or (drawing.robot_uv,))
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
-                   perceived_shape_error=shape_error_or_none(
-                       demo_uv, None if reading is None else joined(pen_down_strokes(reading))),
+                   program=None if program is None else program.program.as_json(),
+                   program_text=None if program is None else program.program.text,
+                   layout=None if program is None else program.layout.as_dict(),
+                   robot_program=None if ink is None else ink.program.as_json(),
+                   robot_program_text=None if ink is None else ink.program.text,
+                   robot_layout=None if ink is None else ink.layout.as_dict(),
+                   true_program=true_program(config),
+                   perceived_shape_error=shape_error_or_none(demo_uv, perceived),
                    plan_shape_error=shape_error_or_none(planned, drawn_path(strokes, path)),
                    true_figure=true_figure(watched.demo, config), reference=reference)
 
@@ -93,6 +107,9 @@ def config_record(config: ImitationConfig) -> dict[str, Any]:
         "given file" if config.inverse_models is not None else config.inverse_workspace)
     out = {"figure": config.figure,
            "motion": str(config.motion_path) if config.motion_path else None,
+           **({"motions": [str(p) for p in config.motion_paths]} if config.more_motions
+              else {}),
+           **({} if config.rest_between else {"rest_between": False}),
            "perception": config.perception, "robot": config.robot, "backend": config.backend,
            "inverse": config.inverse, "seed": config.seed, "noise_sigma": config.noise_sigma,
            "fps": config.camera_fps, "inverse_workspace": workspace}

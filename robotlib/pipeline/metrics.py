@@ -199,6 +199,11 @@ class Metrics:
                         "demo_closure": d.demo_closure, "inked_fraction": d.inked_fraction,
                         "source": d.source, "no_drawing_reason": d.no_drawing_reason,
                         "pen": None if d.pen is None else asdict(d.pen),
+                        "program": d.program, "program_text": d.program_text,
+                        "layout": d.layout, "robot_program": d.robot_program,
+                        "robot_program_text": d.robot_program_text,
+                        "robot_layout": d.robot_layout,
+                        **({} if d.true_program is None else {"true_program": d.true_program}),
                         "board": None if self.board is None else {
                             "centre_m": list(self.board.centre_m),
                             "yaw_deg": float(np.degrees(self.board.yaw_rad)),

@@ -19,6 +19,7 @@ from robotlib.backends.scene import default_scene
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
 from robotlib.gesture import GestureReading
+from robotlib.gesture.program import ProgramReading
 from robotlib.pipeline.board import place_board
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration
@@ -29,6 +30,7 @@ from robotlib.pipeline.goal import (
     board_strokes,
     perceived_hand_path,
     plan_pen_of,
+    program_strokes,
     read_hand_path,
     target_demo_frames,
 )
@@ -128,10 +130,11 @@ class ToHandPath:
 
 class Read:
     name, module = "read", "robotlib.gesture.read"
-    requires, provides = (HandPath, Demonstration), (GestureReading,)
+    requires, provides = (HandPath, Demonstration), (ProgramReading, GestureReading)
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
-        return (read_hand_path(records[HandPath].path_m, records[Demonstration].in_air),)
+        program = read_hand_path(records[HandPath].path_m, records[Demonstration].in_air)
+        return program, program.readings[0]
 
 
 class Retarget:
@@ -139,22 +142,23 @@ class Retarget:
     (``figure``) or the path's."""
 
     name, module = "retarget", "robotlib.gesture.retarget"
-    requires, provides = (GestureReading,), (BoardStrokes,)
+    requires, provides = (ProgramReading,), (BoardStrokes,)
 
     def __init__(self, figure: bool) -> None:
         self.figure = figure
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
         board = default_scene(context.config.robot).robot_board
-        return (board_strokes(context.arm, records[GestureReading], board, self.figure),)
+        strokes, drawn_from = program_strokes(records[ProgramReading], self.figure)
+        return (board_strokes(context.arm, strokes, board, drawn_from),)
 
 
 class PenPlanned:
     name, module = "pen plan", "robotlib.pipeline.pen_plan"
-    requires, provides = (HandPath, GestureReading, BoardStrokes), (GoalPlan, Targets, BoardPose)
+    requires, provides = (HandPath, ProgramReading, BoardStrokes), (GoalPlan, Targets, BoardPose)
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
-        plan = plan_pen_of(context.arm, records[HandPath].path_m, records[GestureReading],
+        plan = plan_pen_of(context.arm, records[HandPath].path_m, records[ProgramReading],
                            records[BoardStrokes])
         return (plan, Targets(context.arm.joint_names, plan.pen.q, target_demo_frames(plan)),
                 plan.board)
