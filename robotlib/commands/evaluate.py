@@ -31,6 +31,15 @@ def register(sub: SubParsers) -> None:
                        help="recorded motions (.bvh, .c3d, .trc), as glob patterns (quote them)")
     demos.add_argument("--figures", metavar="F,...",
                        help=f"scripted figures: {', '.join(FIGURES)} or all")
+    demos.add_argument("--programs", nargs="+", metavar="PROGRAM",
+                       help="scripted programs of figures, each as robotlib imitate --figure "
+                            "takes it (circle*3, line-left,circle-cw); all*N: every figure N "
+                            "times")
+    p.add_argument("--compose", metavar="K,...",
+                   help="compose the --motions recordings (named aN_sM_tK): pairs (every two of "
+                        "different actions by the same subject in the same trial, either "
+                        "order), triples (each three times), or both; a --motions term A+B is "
+                        "one composition")
     for option, what, known in (("--level", "imitation levels", LEVELS),
                                 ("--perception", "perception methods", SOURCES.names),
                                 ("--robot", "robots", robots()),
@@ -82,14 +91,20 @@ def run(args: argparse.Namespace) -> int:
     from robotlib.evaluate.grid import Grid
     from robotlib.evaluate.labels import Labels
     from robotlib.evaluate.runner import evaluate
-    from robotlib.evaluate.summary import recognition_table, subject_table, table
+    from robotlib.evaluate.summary import (
+        program_table,
+        recognition_table,
+        subject_table,
+        table,
+    )
 
     grid = Grid.build(motions=args.motions, figures=args.figures, level=args.level,
                       perception=args.perception, robot=args.robot, inverse=args.inverse,
                       backend=args.backend, seeds_text=args.seeds, noise_sigma=args.noise,
                       markers=args.markers, write_log=args.logs, from_rest=args.from_rest,
                       fps_text=args.fps, phase_count=args.phases,
-                      motion_frame=args.motion_frame)
+                      motion_frame=args.motion_frame, programs_texts=args.programs,
+                      compose=args.compose)
     labels = Labels.read(args.labels) if args.labels is not None else None
     res = evaluate(grid, args.out, workers=args.workers, scheduler=args.scheduler,
                    resume=args.resume, force=args.force, labels=labels,
@@ -101,6 +116,9 @@ def run(args: argparse.Namespace) -> int:
     subjects = subject_table(res.summary)
     if subjects:
         print(subjects)
+    composed = program_table(res.summary)
+    if composed:
+        print(composed)
     rate = f", {res.ran / res.run_seconds * 60:.1f} cells/min" if res.run_seconds else ""
     retried = f", {res.retried} retried after a worker died" if res.retried else ""
     inkless = res.summary.get("no_ink", 0)

@@ -23,6 +23,7 @@ from robotlib.backends.registry import BACKENDS
 from robotlib.backends.scene import default_scene
 from robotlib.common.errors import BadInput
 from robotlib.motion.figures import FIGURES
+from robotlib.motion.program import parse_program
 from robotlib.pipeline.config import (
     IMITATORS,
     LEVELS,
@@ -36,6 +37,11 @@ from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.robots import load_robot
 
 ALL = "all"
+COMPOSE = "+"  # recordings done one after another: their paths joined by it (`--motions A+B`)
+#: ``--compose``'s kinds: every two recordings of different actions by the same subject in the
+#: same trial, in either order; each recording three times.
+PAIRS, TRIPLES = "pairs", "triples"
+COMPOSITIONS = (PAIRS, TRIPLES)
 #: The grid's dimensions besides the demonstration and the seed, which a summary groups by: in
 #: the order of a cell id, then the camera rate (the rate the cells ran at).
 DIMENSIONS = ("level", "perception", "robot", "inverse", "backend", "fps")
@@ -104,9 +110,16 @@ class Cell:
         return default_motion_frame(self.level, recording=self.source == "motion")
 
     @property
+    def motion_paths(self) -> tuple[Path, ...]:
+        """A motion cell's recordings, in the order done (`COMPOSE` joins them in ``demo``)."""
+        return tuple(Path(p) for p in self.demo.split(COMPOSE)) if self.source == "motion" \
+            else ()
+
+    @property
     def demo_name(self) -> str:
-        """The figure's name, or the motion file's stem."""
-        return self.demo if self.source == "figure" else Path(self.demo).stem
+        """The figure's (program's) name, or the motion files' stems joined by ``+``."""
+        return self.demo if self.source == "figure" else COMPOSE.join(
+            p.stem for p in self.motion_paths)
 
     @property
     def id(self) -> str:
@@ -131,9 +144,11 @@ class Cell:
     def config(self) -> ImitationConfig:
         """The main job's configuration of this cell (checked when built)."""
         motion = self.source == "motion"
+        paths = self.motion_paths
         return ImitationConfig(
             figure=None if motion else self.demo,
-            motion_path=Path(self.demo) if motion else None, markers=self.markers,
+            motion_path=paths[0] if motion else None, more_motions=paths[1:],
+            markers=self.markers,
             perception=self.perception, robot=self.robot, backend=self.backend,
             inverse=self.inverse, seed=self.seed, noise_sigma=self.noise_sigma,
             level=self.level, from_rest=self.from_rest, fps=self.fps, phase=self.phase,
@@ -242,15 +257,67 @@ def _natural(path: str) -> list[Any]:
 
 def motion_files(patterns: Iterable[str]) -> list[str]:
     """The files the glob patterns match (absolute, in natural order, each once); a pattern
-    that matches no file is a BadInput."""
+    that matches no file is a BadInput. A pattern of terms joined by ``+`` is a composition:
+    each term one file (a pattern that matches exactly one), the paths joined by ``+``."""
     out: list[str] = []
     for pattern in patterns:
+        if COMPOSE in pattern:
+            terms = [motion_files([t]) for t in pattern.split(COMPOSE)]
+            for t, found in zip(pattern.split(COMPOSE), terms, strict=True):
+                if len(found) != 1:
+                    raise BadInput(f"--motions {pattern!r}: {t!r} matches {len(found)} files; "
+                                   "each term of a composition names one")
+            joined = COMPOSE.join(f[0] for f in terms)
+            if joined not in out:
+                out.append(joined)
+            continue
         found = sorted((str(Path(p).resolve()) for p in glob.glob(str(Path(pattern).expanduser()),
                                                                    recursive=True)
                         if not Path(p).is_dir()), key=_natural)
         if not found:
             raise BadInput(f"--motions {pattern!r} matches no file")
         out.extend(p for p in found if p not in out)
+    return out
+
+
+def _subject_trial(path: str) -> tuple[str, str] | None:
+    m = re.match(r"^a\d+_(s\d+)_(t\d+)$", Path(path).stem)
+    return (m.group(1), m.group(2)) if m else None
+
+
+def compositions(files: Sequence[str], kinds: str) -> list[str]:
+    """``--compose``: from recordings named like UTD-MHAD's (``a9_s1_t2``), every pair of two
+    of different actions by the same subject in the same trial, in either order (``pairs``),
+    and each recording three times (``triples``); a comma-separated list of kinds."""
+    chosen = names("--compose", kinds, COMPOSITIONS, PAIRS)
+    out: list[str] = []
+    for f in files:
+        if COMPOSE in f or _subject_trial(f) is None:
+            raise BadInput(f"--compose needs recordings named ACTION_SUBJECT_TRIAL (a9_s1_t2), "
+                           f"got {Path(f).name}")
+    if PAIRS in chosen:
+        out += [COMPOSE.join((a, b)) for a in files for b in files
+                if a != b and _subject_trial(a) == _subject_trial(b)
+                and Path(a).stem.split("_")[0] != Path(b).stem.split("_")[0]]
+    if TRIPLES in chosen:
+        out += [COMPOSE.join((f, f, f)) for f in files]
+    if not out:
+        raise BadInput("--compose: the recordings make no composition (pairs need two actions "
+                       "by the same subject in the same trial)")
+    return out
+
+
+def programs(texts: Sequence[str]) -> list[str]:
+    """``--programs``: each a figure program (`robotlib.motion.program.parse_program`);
+    ``all*N`` stands for every figure drawn N times, ``all`` for every figure once."""
+    out: list[str] = []
+    for text in texts:
+        head, star, count = text.partition("*")
+        expanded = [f + star + count for f in FIGURES] if head.strip() == ALL else [text]
+        for t in expanded:
+            parse_program(t)
+            if t not in out:
+                out.append(t)
     return out
 
 
@@ -282,12 +349,15 @@ class Grid:
               noise_sigma: float | None = None, markers: str | None = None,
               write_log: bool = False, from_rest: bool = False,
               fps_text: str | None = None, phase_count: int | None = None,
-              motion_frame: str | None = None) -> Grid:
+              motion_frame: str | None = None, programs_texts: Sequence[str] | None = None,
+              compose: str | None = None) -> Grid:
         """The grid of the command-line options (each a comma-separated list, None for the
         main job's default: the level's is figure for motions and joints for figures), every
         name checked."""
-        if (motions is None) == (figures is None):
-            raise BadInput("give either --motions or --figures")
+        if sum(x is not None for x in (motions, figures, programs_texts)) != 1:
+            raise BadInput("give one of --motions, --figures and --programs")
+        if compose is not None and motions is None:
+            raise BadInput("--compose composes --motions recordings")
         if markers is not None and motions is None:
             raise BadInput("--markers names the points of --motions recordings")
         if from_rest and motions is not None:
@@ -299,6 +369,10 @@ class Grid:
             raise BadInput("--motion-frame applies to --motions recordings")
         if motions is not None:
             source, demos = "motion", motion_files(motions)
+            if compose is not None:
+                demos = compositions(demos, compose)
+        elif programs_texts is not None:
+            source, demos = "figure", programs(programs_texts)
         else:
             source, demos = "figure", names("--figures", figures, FIGURES, ALL)
         grid = cls(

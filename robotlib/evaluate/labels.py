@@ -23,8 +23,8 @@ from typing import Any
 from robotlib.common.errors import BadInput
 from robotlib.gesture.actions import action_table
 from robotlib.gesture.records import FigureName
-from robotlib.motion import FigureSpec
 from robotlib.motion.figures import figure_truth
+from robotlib.motion.program import parse_program
 
 UTD_NAME = re.compile(r"^(a\d+)_(s\d+)_t\d+$")
 SIDES = ("demo", "robot")  # the demonstrator's drawing and the robot's, as metrics.json names them
@@ -39,11 +39,40 @@ class Label:
     figure: FigureName | None = None
     drawing_class: str | None = None  # in the vocabulary of drawing.demo_class/robot_class
     subject: str | None = None  # who demonstrated it, where known
+    # a demonstration of several figures: what each should be read as, in order, and what
+    # kind of composition it is (`composition_kind`)
+    program: tuple[FigureName, ...] | None = None
+    composition: str | None = None
 
     @property
     def expects(self) -> bool:
         """Whether the label says what figure the demonstration should give."""
         return self.figure is not None or self.drawing_class is not None
+
+
+def program_names(program: Any) -> tuple[FigureName, ...] | None:
+    """The figures of a program in its metrics.json form (`Program.as_json`), repetitions
+    written out; None when it is not one."""
+    if not isinstance(program, list):
+        return None
+    out: list[FigureName] = []
+    for item in program:
+        name = FigureName.of(item.get("figure")) if isinstance(item, dict) else None
+        repeat = item.get("repeat") if isinstance(item, dict) else None
+        if name is None or not isinstance(repeat, int):
+            return None
+        out += [name] * repeat
+    return tuple(out)
+
+
+def program_correct(expected: tuple[FigureName, ...] | None,
+                    read: tuple[FigureName, ...] | None) -> bool | None:
+    """Whether a program was read as expected: as many figures, each matching its label
+    (`FigureName.matches`); None when nothing is expected."""
+    if expected is None:
+        return None
+    return read is not None and len(read) == len(expected) and all(
+        e.matches(r) for e, r in zip(expected, read, strict=True))
 
 
 def known_label(action: str) -> Label:
@@ -119,13 +148,47 @@ class Labels:
         return replace(known_label(action), subject=utd_subject(p)) if action else None
 
 
+#: The kinds of demonstration `composition_kind` tells apart.
+SINGLE, PAIR, TRIPLE, PROGRAM = "single", "pair", "triple", "program"
+
+
+def composition_kind(parts: list[str]) -> str:
+    """``single`` (one recording or figure), ``pair`` (two different ones), ``triple`` (one
+    three times), or ``program`` (any other sequence)."""
+    if len(parts) == 1:
+        return SINGLE
+    if len(parts) == 2 and parts[0] != parts[1]:
+        return PAIR
+    if len(parts) == 3 and len(set(parts)) == 1:
+        return TRIPLE
+    return PROGRAM
+
+
 def of_cell(source: str, demo: str, labels: Labels) -> Label | None:
     """The label of a cell's demonstration (``source`` "figure" or "motion"); a scripted
-    figure's is what its script says it is (`robotlib.motion.figures.figure_truth`)."""
+    figure's is what its script says it is (`robotlib.motion.figures.figure_truth`). A
+    composition of recordings (paths joined by ``+``) or a scripted program of several figures
+    is labelled with the sequence of its parts' figures (None where one part has none)."""
     if source != "figure":
-        return labels.of_motion(demo)
-    known = known_label(demo)
-    kind, direction, _ = figure_truth(FigureSpec(kind=demo))
+        parts = demo.split("+")
+        if len(parts) == 1:
+            return labels.of_motion(demo)
+        each = [labels.of_motion(p) for p in parts]
+        figures = [x.figure if x is not None else None for x in each]
+        subjects = {x.subject for x in each if x is not None}
+        return Label("+".join(x.action if x else "?" for x in each), None, None, None,
+                     subjects.pop() if len(subjects) == 1 else None,
+                     tuple(f for f in figures if f is not None)
+                     if all(f is not None for f in figures) else None,
+                     composition_kind(parts))
+    specs = parse_program(demo).specs
+    if len(specs) > 1:
+        truth = parse_program(demo).truth()
+        return Label(demo, f"scripted program {demo}", None, None, None,
+                     tuple(FigureName(k, d) for k, d, _ in truth),
+                     composition_kind([s.kind for s in specs]))
+    known = known_label(specs[0].kind)
+    kind, direction, _ = figure_truth(specs[0])
     return Label(demo, known.name or f"scripted {demo}", FigureName(kind, direction),
                  known.drawing_class)
 

@@ -20,7 +20,8 @@ from typing import Any
 
 from robotlib.common.output_files import atomic_write, staged_dir
 from robotlib.evaluate.grid import Cell
-from robotlib.evaluate.labels import SIDES, Label, Recognised
+from robotlib.evaluate.labels import SIDES, Label, Recognised, program_correct, program_names
+from robotlib.gesture.records import FigureName
 
 CELLS = "cells"
 RECORD = "cell.json"
@@ -95,8 +96,16 @@ TIMING: dict[str, tuple[str, ...]] = {
     "timing_perception_ms_per_frame": ("timing", "perception_ms_per_frame"),
     "timing_execution_s": ("timing", "execution_s"),
 }
+#: Several figures (`robotlib.gesture.program`): the demonstration's ``composition`` (single,
+#: pair, triple, program: `labels.composition_kind`), the program expected (its figures
+#: joined by ``; ``), read from the demonstration and from the robot's ink, whether the
+#: demonstration was read as expected (``correct_program``) and whether the robot's ink reads
+#: as the same program as the demonstration was read (``robot_program_equal``: every figure's
+#: kind and direction).
+PROGRAM = ("composition", "expected_program", "recognised_program", "robot_program",
+           "correct_program", "robot_program_equal")
 VOLATILE = ("cell_s", "worker", *TIMING)
-COLUMNS = (*PARAMETERS, *LABELS, *STATUS, *METRICS, *RECOGNITION, *GOAL, *VOLATILE)
+COLUMNS = (*PARAMETERS, *LABELS, *STATUS, *METRICS, *RECOGNITION, *GOAL, *PROGRAM, *VOLATILE)
 
 
 def _get(d: Any, path: tuple[str, ...]) -> Any:
@@ -136,7 +145,25 @@ def row(cell: Cell, record: Mapping[str, Any], metrics: Mapping[str, Any] | None
             out[f"correct_{side}"] = rec.correct(label)
         out["robot_ink"] = inked
         out.update(_goal(drawing))
+        out.update(_program(drawing, label))
+    elif label is not None:
+        out["composition"] = label.composition
     return out
+
+
+def _names_text(names: tuple[FigureName, ...] | None) -> str | None:
+    return None if names is None else "; ".join(n.label for n in names)
+
+
+def _program(drawing: Mapping[str, Any], label: Label | None) -> dict[str, Any]:
+    read = program_names(drawing.get("program"))
+    robot = program_names(drawing.get("robot_program"))
+    expected = label.program if label is not None else None
+    return {"composition": label.composition if label is not None else None,
+            "expected_program": _names_text(expected),
+            "recognised_program": _names_text(read), "robot_program": _names_text(robot),
+            "correct_program": program_correct(expected, read),
+            "robot_program_equal": None if read is None else robot == read}
 
 
 def _segment(figure: Any) -> tuple[int, int] | None:

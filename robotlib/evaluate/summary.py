@@ -252,6 +252,37 @@ def by_subject(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
     return {"subjects": subjects, "per_subject": per, "mean": mean, "worst": worst}
 
 
+def programs(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
+    """Per composition kind (pair, triple, program: `labels.composition_kind`) of the cells
+    that expect a program of several figures: how many, how many were read as the expected
+    program (a failed cell is not), and of those how many the robot's ink reads as the same
+    program; None when no cell expects one."""
+    out: dict[str, Any] = {}
+    for r in rows:
+        if not r.get("expected_program") or r.get("composition") in (None, "", "single"):
+            continue
+        kind = out.setdefault(str(r["composition"]), {"cells": 0, "read_right": 0,
+                                                      "robot_equal": 0})
+        kind["cells"] += 1
+        if _ok(r) and r.get("correct_program") in (True, "true"):
+            kind["read_right"] += 1
+            kind["robot_equal"] += r.get("robot_program_equal") in (True, "true")
+    return out or None
+
+
+def program_table(summary: Mapping[str, Any]) -> str:
+    """Per group and composition kind: programs read right of the cells, and the robot's ink
+    read as the same program of those read right; empty when no cell expects a program."""
+    lines = []
+    for g in summary["groups"]:
+        for kind, c in (g.get("programs") or {}).items():
+            lines.append(f"{g['level']:7s} {g['perception']:12s} {kind:8s} read right "
+                         f"{c['read_right']}/{c['cells']} = {_pct(c['read_right'] / c['cells'])}"
+                         f", robot's program equal {c['robot_equal']}/{c['read_right']} = "
+                         f"{_pct(c['robot_equal'] / c['read_right'] if c['read_right'] else None)}")
+    return "\n".join(lines)
+
+
 def group_key(r: Mapping[str, Any]) -> tuple[str, ...]:
     return tuple(str(r.get(d)) for d in DIMENSIONS)
 
@@ -306,6 +337,7 @@ def summarise(rows: Sequence[Mapping[str, Any]], total_cells: int | None = None
             "recognition": {side: recognition(rs, side) for side in SIDES},
             "robot_of_recognised": robot_of_recognised(rs),
             "subjects": by_subject(rs),
+            "programs": programs(rs),
         })
     n_ok = sum(g["ok"] for g in out_groups)
     return {"cells": len(rows) if total_cells is None else total_cells, "finished": len(rows),
