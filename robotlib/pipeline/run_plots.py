@@ -31,6 +31,15 @@ def figure_label(figure: dict[str, object] | None) -> str:
     return f"{figure['kind']}" + ("" if direction is None else f" {direction}")
 
 
+def program_of_several(program: list[dict[str, object]] | None) -> bool:
+    """Whether a program (metrics.json's ``drawing.program``) holds more than one figure.
+
+    >>> program_of_several([{"repeat": 2, "figure": {"kind": "circle"}}])
+    True
+    """
+    return program is not None and sum(int(str(i.get("repeat", 1))) for i in program) > 1
+
+
 def plot_drawing(path: Path, d: Drawing, title: str, trace: PenTrace | None = None,
                  pen: PenSpec | None = None) -> None:
     """The demonstrator's figure beside the robot's board as a photograph shows it: its ink,
@@ -54,8 +63,15 @@ def plot_drawing(path: Path, d: Drawing, title: str, trace: PenTrace | None = No
     left.set_xlabel("across the board, to the drawer's right of the shoulder (cm)")
     left.set_ylabel("up the board, above the shoulder (cm)")
     truth = "" if d.true_figure is None else f" (truth: {figure_label(d.true_figure)})"
-    left.set_title(f"demonstrator: read as {figure_label(d.demo_figure)}{truth}\n"
-                   f"classified '{d.demo_class}'", fontsize=9)
+    several = program_of_several(d.program)
+    if several:  # the figures as drawn, side by side, and the program read
+        true = "" if d.true_program is None else "; truth: " + ", ".join(
+            figure_label(f) for f in d.true_program)
+        left.set_title(f"demonstrator: read as the program {d.program_text}{true}",
+                       fontsize=9)
+    else:
+        left.set_title(f"demonstrator: read as {figure_label(d.demo_figure)}{truth}\n"
+                       f"classified '{d.demo_class}'", fontsize=9)
     if trace is not None and pen is not None:
         w, h = (100.0 * v for v in trace.board.size_m)
         img = ink_image(trace, PHOTO_PX_PER_M, pen.rated_force_n[1], pen.ink_threshold_n)
@@ -69,9 +85,10 @@ def plot_drawing(path: Path, d: Drawing, title: str, trace: PenTrace | None = No
         note = "" if stats is None else (
             f"{stats.strokes} stroke(s), force mean {stats.mean_force_n:.2f} N, max "
             f"{stats.max_force_n:.2f} N")
+        read = f"the program {d.robot_program_text}" if several else (
+            f"{figure_label(d.robot_figure)}\nclassified '{d.robot_class}'")
         right.set_title(f"robot's board (ink, drawn from the {d.drawn_from}): read as "
-                        f"{figure_label(d.robot_figure)}\nclassified '{d.robot_class}'; {note}",
-                        fontsize=9)
+                        f"{read}; {note}", fontsize=9)
         right.set_xlabel("across the robot's board, to its right (cm)")
         right.set_ylabel("up the board (cm)")
         if len(d.robot_uv):  # frame the ink, with the board's paper around it

@@ -9,7 +9,9 @@ log without pen messages (a backend that cannot draw) shows the robot's hand ins
 ``point``, default ``hand``) from the forward model on the measured joints
 (``/robot/joint_state``; option ``robot``, default ``nao``, and ``arm``). Both are drawn with
 equal axes, each at its own scale. The text gives each path's class (hline, vline, circle,
-other) and the shape error between them.
+other), the shape error between them, and the program each is read as
+(`robotlib.gesture.program`: the true hand path cut at its rests, the ink grouped into
+figures), the ink figures' centres marked.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 
 from robotlib.common.errors import BadInput
 from robotlib.gesture import recognise_path
+from robotlib.gesture.program import InkProgram, read_ink_program, read_program
 from robotlib.log import topics
 from robotlib.pipeline.drawing import board_uv, shape_error
 from station import draw
@@ -46,12 +49,18 @@ class Drawing(Plugin):
         self.demo_phase: list[str | None] = []  # per demo point, once its state arrives
         self.robot_q: list[list[float]] = []  # measured joints of the arm, in its joint order
         self.ink: list[list[float]] = []  # (u, v) of every pen-down sample
+        self.ink_strokes: list[list[list[float]]] = []  # the same, split where the pen lifts
+        self.pen_up = True
+        self.shoulder: list[list[float]] = []  # the demonstrator's true shoulder per frame
+        self._demo_program: tuple[int, str] | None = None  # (points read, the program)
         self.pen_seen = False  # the log has pen messages: the robot drew with a pen
 
     def consume(self, message: Message) -> None:
         d = message.data
         if message.topic == topics.TRUTH_MARKERS:
             self.demo.append(list(d["wrist_m"]))
+            self.shoulder.append(list(d["shoulder_m"]))
+            del self.shoulder[:-MAX_POINTS]
             self.demo_phase.append(None)
             del self.demo[:-MAX_POINTS]
             del self.demo_phase[:-MAX_POINTS]
@@ -60,6 +69,12 @@ class Drawing(Plugin):
             self.pen_seen = True
             self.ink.extend([s["u_m"], s["v_m"]] for s in d["samples"] if s["down"])
             del self.ink[:-MAX_POINTS]
+            for sample in d["samples"]:
+                if sample["down"]:
+                    if self.pen_up:
+                        self.ink_strokes.append([])
+                    self.ink_strokes[-1].append([sample["u_m"], sample["v_m"]])
+                self.pen_up = not sample["down"]
             return
         if message.topic == topics.CONTROLLER_STATE:
             # a frame's phase follows its truth messages in the log
@@ -89,6 +104,28 @@ class Drawing(Plugin):
         pts = self._arm.points(np.asarray(self.robot_q, float))[self._point]
         return [[float(x) for x in p] for p in np.asarray(pts).reshape(-1, 3)]
 
+    def demo_program(self) -> str:
+        """The demonstration's true hand path (wrist less shoulder) read as a program, read
+        again only when it has grown."""
+        n = len(self.demo)
+        if self._demo_program is None or self._demo_program[0] != n:
+            text = "-"
+            if n >= 5 and len(self.shoulder) == n:
+                path = np.asarray(self.demo, float) - np.asarray(self.shoulder, float)
+                try:
+                    text = read_program(path).program.text
+                except BadInput:
+                    text = "nothing read"
+            self._demo_program = (n, text)
+        return self._demo_program[1]
+
+    def ink_program(self) -> InkProgram | None:
+        """The ink read as a program, or None."""
+        try:
+            return read_ink_program([np.asarray(s, float) for s in self.ink_strokes])
+        except BadInput:
+            return None
+
     def render(self) -> View:
         w, h = 360, 340
         panels, lines, uvs = [], [], {}
@@ -113,6 +150,10 @@ class Drawing(Plugin):
             if len(uv):
                 series.append(draw.Series(uv[:1, 0] * 100, uv[:1, 1] * 100, (220, 0, 0),
                                           "start", marker=True))
+            if pts is self.ink and self.ink and (ink := self.ink_program()) is not None:
+                c = ink.layout.centres_m * 100
+                series.append(draw.Series(c[:, 0], c[:, 1], (200, 120, 0),
+                                          f"figures 1-{len(c)} (centres)", marker=True))
             draw.plot(img, (0, 0, w, h), series, title=label, xlabel="u (cm, right)",
                       ylabel="v (cm, up)", equal_aspect=True)
             panels.append(img)
@@ -124,6 +165,9 @@ class Drawing(Plugin):
                     kind = "degenerate"
             lines.append(f"{label}: {len(uv)} points, class {kind}" if len(uv)
                          else f"{label}: nothing drawn")
+        ink = self.ink_program()
+        lines += [f"demonstrated program: {self.demo_program()}",
+                  f"robot's program: {'nothing read' if ink is None else ink.program.text}"]
         a, b = uvs.values()
         if len(a) >= 3 and len(b) >= 3:
             try:
