@@ -244,6 +244,9 @@ ONE_OF_EACH: dict[str, str] = {
     "cumulative_arc_length": "robotlib/arc_length.py",
     "hand_path": "robotlib/gesture/read.py",
     "moving_average": "robotlib/pipeline/smooth.py",
+    "parse_program": "robotlib/motion/program.py",
+    "read_program": "robotlib/gesture/program.py",
+    "compose_motions": "robotlib/motion/program.py",
 }
 
 

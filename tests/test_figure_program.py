@@ -265,8 +265,7 @@ def test_compositions_pair_different_actions_of_one_subject_and_trial(shared_dat
     files = [str(folder / f"{a}_s1_t1.trc") for a in ("a1", "a9")] + [
         str(folder / "a2_s2_t1.trc")]
     pairs = compositions(files, "pairs")
-    assert sorted(p.replace(str(folder) + "/", "") for p in pairs) == [
-        "a1_s1_t1.trc+a9_s1_t1.trc", "a9_s1_t1.trc+a1_s1_t1.trc"]
+    assert [p.replace(str(folder) + "/", "") for p in pairs] == ["a1_s1_t1.trc+a9_s1_t1.trc"]
     assert len(compositions(files, "triples")) == 3
     label = of_cell("motion", pairs[0], Labels())
     assert label.composition == "pair" and label.subject == "s1"

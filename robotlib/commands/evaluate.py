@@ -36,10 +36,10 @@ def register(sub: SubParsers) -> None:
                             "takes it (circle*3, line-left,circle-cw); all*N: every figure N "
                             "times")
     p.add_argument("--compose", metavar="K,...",
-                   help="compose the --motions recordings (named aN_sM_tK): pairs (every two of "
-                        "different actions by the same subject in the same trial, either "
-                        "order), triples (each three times), or both; a --motions term A+B is "
-                        "one composition")
+                   help="compose the --motions recordings (named aN_sM_tK): pairs (every two "
+                        "of different actions by the same subject in the same trial, once, in "
+                        "the order given), triples (each three times), or both; a --motions "
+                        "term A+B is one composition")
     for option, what, known in (("--level", "imitation levels", LEVELS),
                                 ("--perception", "perception methods", SOURCES.names),
                                 ("--robot", "robots", robots()),

@@ -39,7 +39,7 @@ from robotlib.robots import load_robot
 ALL = "all"
 COMPOSE = "+"  # recordings done one after another: their paths joined by it (`--motions A+B`)
 #: ``--compose``'s kinds: every two recordings of different actions by the same subject in the
-#: same trial, in either order; each recording three times.
+#: same trial, once each, in the order given; each recording three times.
 PAIRS, TRIPLES = "pairs", "triples"
 COMPOSITIONS = (PAIRS, TRIPLES)
 #: The grid's dimensions besides the demonstration and the seed, which a summary groups by: in
@@ -287,7 +287,8 @@ def _subject_trial(path: str) -> tuple[str, str] | None:
 
 def compositions(files: Sequence[str], kinds: str) -> list[str]:
     """``--compose``: from recordings named like UTD-MHAD's (``a9_s1_t2``), every pair of two
-    of different actions by the same subject in the same trial, in either order (``pairs``),
+    of different actions by the same subject in the same trial, once, in the order the files
+    are given (``pairs``),
     and each recording three times (``triples``); a comma-separated list of kinds."""
     chosen = names("--compose", kinds, COMPOSITIONS, PAIRS)
     out: list[str] = []
@@ -296,8 +297,8 @@ def compositions(files: Sequence[str], kinds: str) -> list[str]:
             raise BadInput(f"--compose needs recordings named ACTION_SUBJECT_TRIAL (a9_s1_t2), "
                            f"got {Path(f).name}")
     if PAIRS in chosen:
-        out += [COMPOSE.join((a, b)) for a in files for b in files
-                if a != b and _subject_trial(a) == _subject_trial(b)
+        out += [COMPOSE.join((a, b)) for i, a in enumerate(files) for b in files[i + 1:]
+                if _subject_trial(a) == _subject_trial(b)
                 and Path(a).stem.split("_")[0] != Path(b).stem.split("_")[0]]
     if TRIPLES in chosen:
         out += [COMPOSE.join((f, f, f)) for f in files]

@@ -258,17 +258,38 @@ class InkProgram:
     layout: Layout
 
 
-def read_ink_program(strokes: Sequence[ArrayLike]) -> InkProgram:
+def read_ink_program(strokes: Sequence[ArrayLike], drawn_in: Sequence[int] | None = None
+                     ) -> InkProgram:
     """The robot's ink strokes (each (K, 2) board points, in the order drawn) as a program:
-    grouped into figures (`group_strokes`), each read by the recogniser that reads a single
-    figure's ink.
+    grouped into figures, each read by the recogniser that reads a single figure's ink.
+
+    ``drawn_in`` says, for each stroke, in which of the robot's figures (by the time it was
+    drawn: between the robot's moves from one figure to the next) it was laid down; strokes
+    of the same figure in a row are one group. Without it, strokes group by where they lie
+    (`group_strokes`), which tells apart figures drawn side by side only.
 
     Raises
     ------
     BadInput
         No stroke of two points or more, or a group the recogniser cannot read.
     """
-    groups = group_strokes(strokes)
+    if drawn_in is not None:
+        if len(drawn_in) != len(strokes):
+            raise BadInput(f"{len(drawn_in)} figure numbers for {len(strokes)} strokes")
+        groups: list[list[NDArray[np.float64]]] = []
+        last: int | None = None
+        for s, k in zip(strokes, drawn_in, strict=True):
+            a = np.asarray(s, dtype=float)
+            a = a[np.all(np.isfinite(a), axis=1)] if a.ndim == 2 else a
+            if a.ndim != 2 or a.shape[1] != 2 or len(a) < 2:
+                continue
+            if groups and k == last:
+                groups[-1].append(a)
+            else:
+                groups.append([a])
+            last = k
+    else:
+        groups = group_strokes(strokes)
     if not groups:
         raise BadInput("the ink holds no stroke of two points or more")
     figures = tuple(recognise_strokes(g) for g in groups)

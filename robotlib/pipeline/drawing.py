@@ -364,11 +364,12 @@ def ink_figure(strokes: tuple[NDArray[np.float64], ...]) -> dict[str, object] | 
     return figure
 
 
-def ink_program(strokes: tuple[NDArray[np.float64], ...]) -> InkProgram | None:
-    """The robot's ink read as a program (`read_ink_program`); None when there is no ink to
-    read."""
+def ink_program(strokes: tuple[NDArray[np.float64], ...],
+                drawn_in: list[int] | None = None) -> InkProgram | None:
+    """The robot's ink read as a program (`read_ink_program`; ``drawn_in``: each stroke's
+    figure, by when it was drawn); None when there is no ink to read."""
     try:
-        return read_ink_program(strokes)
+        return read_ink_program(strokes, drawn_in)
     except BadInput:
         return None
 

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.backends.world import runs
 from robotlib.common.errors import BadInput
 from robotlib.gesture import pen_down_strokes
 from robotlib.pipeline import run_plots
@@ -31,7 +32,7 @@ from robotlib.pipeline.drawing import (
     true_figure,
     true_program,
 )
-from robotlib.pipeline.goal import perceived_hand_path, read_hand_path
+from robotlib.pipeline.goal import GoalPlan, perceived_hand_path, read_hand_path
 from robotlib.pipeline.metrics import (
     FrameCounts,
     InverseErrors,
@@ -78,7 +79,8 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
         joined(pen_down_strokes(program.readings[0])) if len(program.readings) == 1
         else joined(tuple(s for f in program.strokes(False) for s in f)))
     ink = None if drawing.no_drawing_reason is not None else ink_program(
-        drawing.robot_strokes or (drawing.robot_uv,))
+        drawing.robot_strokes or (drawing.robot_uv,),
+        None if plan is None else strokes_drawn_in(rep, plan, can_draw))
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
@@ -92,6 +94,31 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
                    perceived_shape_error=shape_error_or_none(demo_uv, perceived),
                    plan_shape_error=shape_error_or_none(planned, drawn_path(strokes, path)),
                    true_figure=true_figure(watched.demo, config), reference=reference)
+
+
+def strokes_drawn_in(rep: Reproduction, plan: GoalPlan, can_draw: bool) -> list[int] | None:
+    """For each stroke of the robot's drawing (its ink, or on a backend without contact its
+    pressing runs), the figure of the program it was drawn in: the figure of the target the
+    controller pursued when the stroke began (a pen-up target belongs to the figure it moves
+    to). None without a drawing to tell."""
+    counts = [len(p.strokes) for p in plan.placed.placements]
+    figure_of_stroke = np.repeat(np.arange(len(counts)), counts)
+    stroke = plan.pen.stroke
+    figure = np.full(len(stroke), len(counts) - 1)
+    upcoming = len(counts) - 1
+    for i in range(len(stroke) - 1, -1, -1):  # a pen-up target: the figure it moves to
+        if stroke[i] >= 0:
+            upcoming = int(figure_of_stroke[stroke[i]])
+        figure[i] = upcoming
+    ex = rep.execution
+    if not can_draw:
+        starts = [int(r[0]) for r in runs(plan.pen.pressed[ex.step_target]) if len(r) >= 2]
+        return [int(figure[ex.step_target[s]]) for s in starts]
+    if ex.pen is None:
+        return None
+    steps = np.searchsorted(ex.times_s, ex.pen.times_s[[int(r[0]) for r in ex.pen.strokes()]])
+    steps = np.clip(steps, 0, len(ex.step_target) - 1)
+    return [int(figure[ex.step_target[s]]) for s in steps]
 
 
 def _spread_ms(seconds: NDArray[np.float64]) -> dict[str, float] | None:
