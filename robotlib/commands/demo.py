@@ -1,7 +1,7 @@
 """`robotlib demo`: the main job on its embedded default (what `make demo` runs).
 
-The simulated demonstrator draws the default circle; the simulated Nao watches through its top
-camera, perceives the stick figure (perspective method), converts it with the trained inverse
+The simulated demonstrator draws the default circle (or --figure's program); the simulated Nao
+watches through its top camera, perceives the stick figure (perspective method), converts it with the trained inverse
 models, smooths it and redraws the circle in PyBullet. Written to --out: metrics.json,
 drawing.png, joints.png, perception.mcap, and camera_view.png (one frame of what it saw).
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from robotlib.commands.imitate import figure_program
 from robotlib.commands.shared.console import hooks
 from robotlib.commands.shared.options import SubParsers, add_force
 
@@ -21,6 +22,9 @@ CAMERA_VIEW = "camera_view.png"
 def register(sub: SubParsers) -> None:
     p = sub.add_parser("demo", help="run the main job on its default", description=__doc__)
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
+    p.add_argument("--figure", type=figure_program, default="circle", metavar="PROGRAM",
+                   help="the figure or program of figures drawn, as robotlib imitate "
+                        "--figure takes it (default: circle)")
     add_force(p)
     p.set_defaults(func=run)
 
@@ -32,7 +36,7 @@ def run(args: argparse.Namespace) -> int:
     from robotlib.pipeline.job import IMITATE_OUTPUTS, imitate
     from robotlib.pipeline.run_plots import plot_camera_view
 
-    config = ImitationConfig(figure="circle")
+    config = ImitationConfig(figure=args.figure)
 
     def camera(stage: Path) -> None:
         demo = demonstration(config)
