@@ -1,9 +1,10 @@
 """`robotlib demo`: the main job on its embedded default (what `make demo` runs).
 
-The simulated demonstrator draws the default circle (or --figure's program); the simulated Nao
-watches through its top camera, perceives the stick figure (perspective method), converts it with the trained inverse
-models, smooths it and redraws the circle in PyBullet. Written to --out: metrics.json,
-drawing.png, joints.png, perception.mcap, and camera_view.png (one frame of what it saw).
+The simulated demonstrator draws the default circle (or --figure's program); the simulated
+Nao watches through its top camera, perceives the stick figure (perspective method), converts
+it with the trained inverse models, smooths it and redraws the circle in PyBullet. Written to
+--out: metrics.json, drawing.png, joints.png, perception.mcap, and camera_view.png (one frame
+of what it saw).
 """
 
 from __future__ import annotations
