@@ -129,7 +129,7 @@ class ToHandPath:
 
 
 class Read:
-    name, module = "read", "robotlib.gesture.read"
+    name, module = "read", "robotlib.gesture.program"
     requires, provides = (HandPath, Demonstration), (ProgramReading, GestureReading)
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:

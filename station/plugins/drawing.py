@@ -1,17 +1,14 @@
 """The drawing plugin: the figure the robot drew beside the one the demonstrator drew.
 
 DESIGN.md §8, §15. The demonstrator's path is its true wrist (``/truth/markers``, simulation
-only), projected on their board with `robotlib.pipeline.drawing.board_uv` (u right, v up, as the
-drawer sees it). The robot's drawing is its ink: the pen's pen-down contacts with its board
-(``/robot/pen``, in the board's coordinates); a log whose pen messages hold no ink (the pen
-never touched or never pressed) shows "no drawing", with no class and no shape error. Only a
-log without pen messages (a backend that cannot draw) shows the robot's hand instead (option
-``point``, default ``hand``) from the forward model on the measured joints
-(``/robot/joint_state``; option ``robot``, default ``nao``, and ``arm``). Both are drawn with
-equal axes, each at its own scale. The text gives each path's class (hline, vline, circle,
-other), the shape error between them, and the program each is read as
-(`robotlib.gesture.program`: the true hand path cut at its rests, the ink grouped into
-figures), the ink figures' centres marked.
+only) on their board (`robotlib.pipeline.drawing.board_uv`: u right, v up). The robot's
+drawing is its ink (``/robot/pen``, board coordinates); pen messages without ink show "no
+drawing". Only a log without pen messages (a backend that cannot draw) shows the robot's hand
+(option ``point``, default ``hand``) from the forward model on ``/robot/joint_state``
+(options ``robot``, default ``nao``, and ``arm``). Both at equal axes, each at its own scale.
+The text gives each path's class, the shape error, and the program each is read as
+(`robotlib.gesture.program`: the true hand path cut at its rests, the ink grouped by where it
+lies); the ink figures' centres are marked.
 """
 
 from __future__ import annotations
