@@ -65,10 +65,9 @@ def plot_drawing(path: Path, d: Drawing, title: str, trace: PenTrace | None = No
     truth = "" if d.true_figure is None else f" (truth: {figure_label(d.true_figure)})"
     several = program_of_several(d.program)
     if several:  # the figures as drawn, side by side, and the program read
-        true = "" if d.true_program is None else "; truth: " + ", ".join(
+        true = "" if d.true_program is None else "\ntruth: " + ", ".join(
             figure_label(f) for f in d.true_program)
-        left.set_title(f"demonstrator: read as the program {d.program_text}{true}",
-                       fontsize=9)
+        left.set_title(f"demonstrator: read as {d.program_text}{true}", fontsize=9)
     else:
         left.set_title(f"demonstrator: read as {figure_label(d.demo_figure)}{truth}\n"
                        f"classified '{d.demo_class}'", fontsize=9)
@@ -85,10 +84,10 @@ def plot_drawing(path: Path, d: Drawing, title: str, trace: PenTrace | None = No
         note = "" if stats is None else (
             f"{stats.strokes} stroke(s), force mean {stats.mean_force_n:.2f} N, max "
             f"{stats.max_force_n:.2f} N")
-        read = f"the program {d.robot_program_text}" if several else (
-            f"{figure_label(d.robot_figure)}\nclassified '{d.robot_class}'")
+        read = f"{d.robot_program_text}\n" if several else (
+            f"{figure_label(d.robot_figure)}\nclassified '{d.robot_class}'; ")
         right.set_title(f"robot's board (ink, drawn from the {d.drawn_from}): read as "
-                        f"{read}; {note}", fontsize=9)
+                        f"{read}{note}", fontsize=9)
         right.set_xlabel("across the robot's board, to its right (cm)")
         right.set_ylabel("up the board (cm)")
         if len(d.robot_uv):  # frame the ink, with the board's paper around it
