@@ -356,7 +356,7 @@ class Grid:
         main job's default: the level's is figure for motions and joints for figures), every
         name checked."""
         if sum(x is not None for x in (motions, figures, programs_texts)) != 1:
-            raise BadInput("give one of --motions, --figures and --programs")
+            raise BadInput("give either --motions or --figures (or --programs)")
         if compose is not None and motions is None:
             raise BadInput("--compose composes --motions recordings")
         if markers is not None and motions is None:

@@ -56,8 +56,9 @@ class Drawing(Plugin):
         d = message.data
         if message.topic == topics.TRUTH_MARKERS:
             self.demo.append(list(d["wrist_m"]))
-            self.shoulder.append(list(d["shoulder_m"]))
-            del self.shoulder[:-MAX_POINTS]
+            if "shoulder_m" in d:  # a log's truth may hold the wrist only
+                self.shoulder.append(list(d["shoulder_m"]))
+                del self.shoulder[:-MAX_POINTS]
             self.demo_phase.append(None)
             del self.demo[:-MAX_POINTS]
             del self.demo_phase[:-MAX_POINTS]
