@@ -105,6 +105,7 @@ def test_a_bad_program_is_bad_input(text, message):
     (["--figure", "circle,squiggle"], "unknown figure 'squiggle'"),
     (["--motion", "no/such/first.trc", "--motion", "no/such/second.trc"], "first.trc"),
     (["--figure", "circle", "--motion", "x.trc"], "not allowed with"),
+    (["--motion", "x.trc", "--no-rest-between"], "--no-rest-between applies to a --figure"),
 ])
 def test_a_bad_figure_or_motion_is_one_line_exit_2(tmp_path, args, message):
     proc = subprocess.run([sys.executable, "-m", "robotlib.cli", "imitate", *args,
@@ -130,6 +131,21 @@ def test_a_missing_or_unreadable_second_recording_is_named(tmp_path, shared_data
 
 
 # -- composition of recordings -----------------------------------------------------------------
+
+def test_a_composition_is_recorded_in_the_configuration(tmp_path):
+    """A log's configuration names every recording in order, and reads back the same."""
+    from robotlib.pipeline.config import ImitationConfig
+
+    paths = (tmp_path / "a.trc", tmp_path / "b.trc", tmp_path / "a.trc")
+    config = ImitationConfig(figure=None, motion_path=paths[0], more_motions=paths[1:],
+                             level="figure")
+    assert config.motion_paths == paths and config.name == "a.trc + b.trc + a.trc"
+    assert ImitationConfig.from_json(config.to_json(), "log") == config
+    program = ImitationConfig(figure="circle*3", rest_between=False)
+    assert ImitationConfig.from_json(program.to_json(), "log") == program
+    with pytest.raises(BadInput, match="follow a first --motion"):
+        ImitationConfig(figure="circle", more_motions=paths[:1])
+
 
 def test_recordings_are_done_one_after_another(shared_data):
     clips = [shared_data / "mocap" / "utd_mhad" / f"{a}_s1_t1.trc" for a in ("a1", "a9")]
