@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.backends.registry import BACKENDS
+from robotlib.backends.world import runs
 from robotlib.common.errors import BadInput
 from robotlib.gesture import pen_down_strokes
 from robotlib.pipeline import run_plots
@@ -22,14 +23,16 @@ from robotlib.pipeline.drawing import (
     Drawing,
     compare,
     drawn_path,
+    ink_program,
     joined,
     no_ink_reason,
     reference_drawing,
     robot_drawing,
     shape_error_or_none,
     true_figure,
+    true_program,
 )
-from robotlib.pipeline.goal import perceived_hand_path, read_hand_path
+from robotlib.pipeline.goal import GoalPlan, perceived_hand_path, read_hand_path
 from robotlib.pipeline.metrics import (
     FrameCounts,
     InverseErrors,
@@ -63,21 +66,59 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     demo_uv, reference = reference_drawing(watched.demo)
     drawing = compare(demo_uv, path, strokes, planned, source, pen,
                       no_ink_reason(rep.execution.pen) if can_draw else None)
-    reading = None
+    program = None
     if plan is not None:
-        reading = plan.reading
+        program = plan.program
     else:
         with contextlib.suppress(BadInput):
-            reading = read_hand_path(perceived_hand_path(
+            program = read_hand_path(perceived_hand_path(
                 watched.perception.sticks, watched.demo.performed,
                 watched.perception.segment_lengths), in_air=watched.demo.in_air)
+    reading = None if program is None else program.readings[0]
+    perceived = None if program is None else (
+        joined(pen_down_strokes(program.readings[0])) if len(program.readings) == 1
+        else joined(tuple(s for f in program.strokes(False) for s in f)))
+    ink = None if drawing.no_drawing_reason is not None else ink_program(
+        drawing.robot_strokes or (drawing.robot_uv,),
+        None if plan is None else strokes_drawn_in(rep, plan, can_draw))
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
-                   perceived_shape_error=shape_error_or_none(
-                       demo_uv, None if reading is None else joined(pen_down_strokes(reading))),
+                   program=None if program is None else program.program.as_json(),
+                   program_text=None if program is None else program.program.text,
+                   layout=None if program is None else program.layout.as_dict(),
+                   robot_program=None if ink is None else ink.program.as_json(),
+                   robot_program_text=None if ink is None else ink.program.text,
+                   robot_layout=None if ink is None else ink.layout.as_dict(),
+                   true_program=true_program(config),
+                   perceived_shape_error=shape_error_or_none(demo_uv, perceived),
                    plan_shape_error=shape_error_or_none(planned, drawn_path(strokes, path)),
                    true_figure=true_figure(watched.demo, config), reference=reference)
+
+
+def strokes_drawn_in(rep: Reproduction, plan: GoalPlan, can_draw: bool) -> list[int] | None:
+    """For each stroke of the robot's drawing (its ink, or on a backend without contact its
+    pressing runs), the figure of the program it was drawn in: the figure of the target the
+    controller pursued when the stroke began (a pen-up target belongs to the figure it moves
+    to). None without a drawing to tell."""
+    counts = [len(p.strokes) for p in plan.placed.placements]
+    figure_of_stroke = np.repeat(np.arange(len(counts)), counts)
+    stroke = plan.pen.stroke
+    figure = np.full(len(stroke), len(counts) - 1)
+    upcoming = len(counts) - 1
+    for i in range(len(stroke) - 1, -1, -1):  # a pen-up target: the figure it moves to
+        if stroke[i] >= 0:
+            upcoming = int(figure_of_stroke[stroke[i]])
+        figure[i] = upcoming
+    ex = rep.execution
+    if not can_draw:
+        starts = [int(r[0]) for r in runs(plan.pen.pressed[ex.step_target]) if len(r) >= 2]
+        return [int(figure[ex.step_target[s]]) for s in starts]
+    if ex.pen is None:
+        return None
+    steps = np.searchsorted(ex.times_s, ex.pen.times_s[[int(r[0]) for r in ex.pen.strokes()]])
+    steps = np.clip(steps, 0, len(ex.step_target) - 1)
+    return [int(figure[ex.step_target[s]]) for s in steps]
 
 
 def _spread_ms(seconds: NDArray[np.float64]) -> dict[str, float] | None:
@@ -93,6 +134,9 @@ def config_record(config: ImitationConfig) -> dict[str, Any]:
         "given file" if config.inverse_models is not None else config.inverse_workspace)
     out = {"figure": config.figure,
            "motion": str(config.motion_path) if config.motion_path else None,
+           **({"motions": [str(p) for p in config.motion_paths]} if config.more_motions
+              else {}),
+           **({} if config.rest_between else {"rest_between": False}),
            "perception": config.perception, "robot": config.robot, "backend": config.backend,
            "inverse": config.inverse, "seed": config.seed, "noise_sigma": config.noise_sigma,
            "fps": config.camera_fps, "inverse_workspace": workspace}
