@@ -318,3 +318,23 @@ def test_scripted_programs_in_an_evaluation():
                                            FigureName("circle", "ccw"))) is False
     with pytest.raises(BadInput):
         programs(["circle*0"])
+
+
+def _headline_metrics(program: list[dict[str, object]]) -> dict[str, object]:
+    stat = {"mean": 1.0}
+    sticks = {"stick_error_deg": {"upper": stat, "lower": stat, "overall": stat}}
+    return {"perception": sticks, "reproduction": sticks,
+            "drawing": {"demo_class": "circle", "robot_class": "other", "shape_error": 0.1,
+                        "closure": 0.4, "program": program, "program_text": "circle ccw*2",
+                        "robot_program_text": "circle ccw, line left"},
+            "inverse": {"joint_error_deg": {"rms": 0.1}},
+            "frames": {"with_figure": 9, "demonstration": 10}}
+
+
+def test_the_terminal_summary_names_the_programs_of_several_figures():
+    from robotlib.commands.shared.console import summary_table
+
+    circle = {"kind": "circle", "direction": "ccw"}
+    text = summary_table(_headline_metrics([{"repeat": 2, "figure": circle}]))
+    assert "program: demonstrator circle ccw*2; robot circle ccw, line left" in text
+    assert "program:" not in summary_table(_headline_metrics([{"repeat": 1, "figure": circle}]))

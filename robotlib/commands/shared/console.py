@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotlib.pipeline.run_plots import program_of_several
+
 if TYPE_CHECKING:
     from robotlib.pipeline.job import Hooks, Report
 
@@ -64,6 +66,8 @@ def summary_table(m: dict[str, Any]) -> str:
         f"shape error {f(d['shape_error'])}, closure {f(d['closure'])}",
         f"  shape error of the perceived drawing part {f(d.get('perceived_shape_error'))}, "
         f"of the ink against the planned pen path {f(d.get('plan_shape_error'))}",
+        *([f"program: demonstrator {d['program_text']}; robot {d.get('robot_program_text')}"]
+          if program_of_several(d.get("program")) else []),
         f"inverse vs closed form: RMS {f(m['inverse']['joint_error_deg']['rms'])} deg; "
         f"frames {m['frames']['with_figure']}/{m['frames']['demonstration']} perceived",
     ]
