@@ -99,23 +99,6 @@ def test_a_bad_program_is_bad_input(text, message):
         parse_program(text)
 
 
-@pytest.mark.parametrize(("args", "message"), [
-    (["--figure", "circle*0"], "repeats a figure"),
-    (["--figure", "circle,,hline"], "empty item"),
-    (["--figure", "circle,squiggle"], "unknown figure 'squiggle'"),
-    (["--motion", "no/such/first.trc", "--motion", "no/such/second.trc"], "first.trc"),
-    (["--figure", "circle", "--motion", "x.trc"], "not allowed with"),
-    (["--motion", "x.trc", "--no-rest-between"], "--no-rest-between applies to a --figure"),
-])
-def test_a_bad_figure_or_motion_is_one_line_exit_2(tmp_path, args, message):
-    proc = subprocess.run([sys.executable, "-m", "robotlib.cli", "imitate", *args,
-                           "--out", str(tmp_path / "o")], capture_output=True, text=True,
-                          timeout=120)
-    assert proc.returncode == 2, proc.stderr
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and message in lines[0] and "Traceback" not in proc.stderr
-
-
 def test_a_missing_or_unreadable_second_recording_is_named(tmp_path, shared_data):
     first = shared_data / "mocap" / "utd_mhad" / "a1_s1_t1.trc"
     bad = tmp_path / "damaged.trc"

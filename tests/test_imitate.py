@@ -65,6 +65,13 @@ def test_vision_pybullet_circle_with_closed_form(tmp_path):
      "--motion-frame applies to a --motion recording"),
     (["--figure", "circle", "--fps", "inf"], "--fps: a frame rate is 1..240 frames per second"),
     (["--figure", "circle", "--fps", "fast"], "--fps: a frame rate is a number"),
+    # figure programs and composed recordings (tests/test_figure_program.py)
+    (["--figure", "circle*0"], "repeats a figure"),
+    (["--figure", "circle,,hline"], "empty item"),
+    (["--figure", "circle,squiggle"], "unknown figure 'squiggle'"),
+    (["--motion", "no/such/first.trc", "--motion", "no/such/second.trc"], "first.trc"),
+    (["--figure", "circle", "--motion", "x.trc"], "not allowed with"),
+    (["--motion", "x.trc", "--no-rest-between"], "--no-rest-between applies to a --figure"),
 ])
 def test_bad_input_is_one_line_exit_2(tmp_path, args, message):
     proc = subprocess.run([sys.executable, "-m", "robotlib.cli", "imitate", *args,
