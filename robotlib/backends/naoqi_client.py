@@ -264,9 +264,7 @@ class NaoqiBackend(RobotBackend):
     def place_board(self, board: BoardPose) -> None:
         """Tell the simulated robot where its board stands (a real robot's board is where it
         is: the key is only a note in its memory)."""
-        self.robot.call(api.MEMORY, "insertData", api.SIM_BOARD,
-                        [*map(float, board.centre_m), float(board.yaw_rad),
-                         *map(float, board.size_m)])
+        self.robot.call(api.MEMORY, "insertData", api.SIM_BOARD, board.to_list())
 
     def pen_trace(self) -> PenTrace | None:
         rows = self.robot.memory(api.SIM_PEN_TRACE)
@@ -276,8 +274,7 @@ class NaoqiBackend(RobotBackend):
         a = np.array(rows, dtype=float).reshape(-1, 7)
         if self._ink_from_s is not None:
             a = a[a[:, 0] >= self._ink_from_s]
-        pose = BoardPose(centre_m=(float(board[0]), float(board[1]), float(board[2])),
-                         yaw_rad=float(board[3]), size_m=(float(board[4]), float(board[5])))
+        pose = BoardPose.from_list(board)
         return PenTrace(times_s=a[:, 0], uv_m=a[:, 1:3], force_n=a[:, 3],
                         penetration_m=a[:, 4], compression_m=a[:, 5], down=a[:, 6] > 0.5,
                         board=pose)

@@ -312,7 +312,7 @@ class World:
                                   uvs=[[0, 0], [1, 0], [1, 1], [0, 1]],
                                   normals=[[-1.0, 0.0, 0.0]] * 4, rgbaColor=[1, 1, 1, 1])
         centre = pose.to_world((0.0, 0.0), depth_m=BOARD_THICKNESS_M / 2)
-        orn = c.getQuaternionFromEuler([0.0, 0.0, pose.yaw_rad])
+        orn = c.getQuaternionFromEuler([0.0, pose.tilt_rad, pose.yaw_rad])  # tilt about u
         uid = c.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=col,
                                 baseVisualShapeIndex=vis, basePosition=centre.tolist(),
                                 baseOrientation=orn)

@@ -11,8 +11,8 @@ and `robotlib.backends.stage.open_stage` are the only ways to get a world: only
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from types import TracebackType
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -29,22 +29,35 @@ ROBOT, DEMONSTRATOR = "robot", "demonstrator"
 GRAVITY_M_S2 = 9.81  # every world has gravity (DESIGN.md §15)
 
 
+#: A keep-out region of a board: (u0, v0, u1, v1), metres, u0 < u1 and v0 < v1.
+KeepOut = tuple[float, float, float, float]
+MAX_BOARD_TILT_DEG = 90.0  # tilted back as far as a table (its surface facing up)
+
+
 @dataclass(frozen=True)
 class BoardPose:
-    """A rigid vertical drawing board: the centre of its surface in V, the yaw of the direction
-    it faces away from (its surface faces -x of its frame, towards the drawer, who looks along
-    +x), and its width and height. Board coordinates (u, v), metres from the centre: u to the
-    drawer's right, v up."""
+    """A rigid drawing board: the centre of its surface in V, the yaw of the direction it faces
+    away from (a vertical board's surface faces -x of its frame, towards the drawer, who looks
+    along +x), its width and height, its tilt back (radians about u: 0 vertical, its top edge
+    going away from the drawer as it grows; pi/2 a table, its surface facing up and v pointing
+    away from the drawer) and its keep-out regions (`KeepOut` rectangles in board u, v: already
+    inked or covered, never drawn in). Board coordinates (u, v), metres from the centre: u to
+    the drawer's right, v up the board (away from the drawer on a table)."""
 
     centre_m: tuple[float, float, float]
     yaw_rad: float
     size_m: tuple[float, float]
+    tilt_rad: float = 0.0
+    keep_out_m: tuple[KeepOut, ...] = ()
 
     @property
     def axes(self) -> NDArray[np.float64]:
-        """(3, 3) rows: the drawer's viewing direction (into the board), u (right), v (up)."""
+        """(3, 3) rows: the drawer's viewing direction (into the board), u (right), v (up the
+        board)."""
         c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
-        return np.array([[c, s, 0.0], [s, -c, 0.0], [0.0, 0.0, 1.0]])
+        into, u, up = np.array([c, s, 0.0]), np.array([s, -c, 0.0]), np.array([0.0, 0.0, 1.0])
+        ct, st = np.cos(self.tilt_rad), np.sin(self.tilt_rad)
+        return np.array([ct * into - st * up, u, ct * up + st * into])
 
     def to_board(self, points_m: ArrayLike) -> NDArray[np.float64]:
         """Points in V (..., 3) -> (depth behind the surface, u, v) (..., 3), metres."""
@@ -55,13 +68,36 @@ class BoardPose:
         negative: towards them)."""
         centre = np.array(self.centre_m) + float(depth_m) * self.axes[0]
         cx, cy, cz = (float(v) for v in centre)
-        return BoardPose((cx, cy, cz), self.yaw_rad, self.size_m)
+        return replace(self, centre_m=(cx, cy, cz))
 
     def to_world(self, uv_m: ArrayLike, depth_m: float = 0.0) -> NDArray[np.float64]:
         """Board points (..., 2) at ``depth_m`` behind the surface -> points in V (..., 3)."""
         uv = np.asarray(uv_m, dtype=float)
         d = np.concatenate([np.full(uv.shape[:-1] + (1,), depth_m), uv], axis=-1)
         return d @ self.axes + np.array(self.centre_m)
+
+    def to_list(self) -> list[float]:
+        """The board as a flat list (a robot's memory holds lists of numbers): centre, yaw,
+        size, tilt, then four numbers per keep-out rectangle."""
+        return [*map(float, self.centre_m), float(self.yaw_rad), *map(float, self.size_m),
+                float(self.tilt_rad), *(float(x) for k in self.keep_out_m for x in k)]
+
+    @classmethod
+    def from_list(cls, values: Sequence[float]) -> BoardPose:
+        """The board of `to_list` (six numbers, without tilt and keep-outs, is a vertical board
+        without any, as written before the tilt)."""
+        x = [float(v) for v in values]
+        rest = x[7:]
+        keep = tuple((rest[i], rest[i + 1], rest[i + 2], rest[i + 3])
+                     for i in range(0, len(rest) - 3, 4))
+        return cls((x[0], x[1], x[2]), x[3], (x[4], x[5]), x[6] if len(x) > 6 else 0.0, keep)
+
+    def describe(self) -> dict[str, Any]:
+        """The board as metrics.json and the logs state it: centre, yaw and tilt (degrees),
+        size and keep-out rectangles."""
+        return {"centre_m": list(self.centre_m), "yaw_deg": float(np.degrees(self.yaw_rad)),
+                "tilt_deg": float(np.degrees(self.tilt_rad)), "size_m": list(self.size_m),
+                "keep_out_m": [list(k) for k in self.keep_out_m]}
 
 
 @dataclass(frozen=True, eq=False)

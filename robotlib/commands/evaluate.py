@@ -56,6 +56,10 @@ def register(sub: SubParsers) -> None:
                    help="the recordings' arm: world (the hand where it went; the default at "
                         "the path and figure levels) or body (its posture in the torso of each "
                         "sample; the default at the joints level), as robotlib imitate")
+    p.add_argument("--boards", metavar="B,...",
+                   help="the robot's named boards at the path and figure levels (robotlib/"
+                        "scenes/imitation.toml: default, tilted-30, table, half, "
+                        "keep-out-middle) or all (default: default)")
     p.add_argument("--from-rest", action="store_true",
                    help="scripted figures start and end with the arm hanging, as a person's")
     p.add_argument("--labels", type=Path, metavar="FILE.csv",
@@ -89,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
                       backend=args.backend, seeds_text=args.seeds, noise_sigma=args.noise,
                       markers=args.markers, write_log=args.logs, from_rest=args.from_rest,
                       fps_text=args.fps, phase_count=args.phases,
-                      motion_frame=args.motion_frame)
+                      motion_frame=args.motion_frame, boards=args.boards)
     labels = Labels.read(args.labels) if args.labels is not None else None
     res = evaluate(grid, args.out, workers=args.workers, scheduler=args.scheduler,
                    resume=args.resume, force=args.force, labels=labels,

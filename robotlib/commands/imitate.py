@@ -6,10 +6,18 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import Any
 
 from robotlib.backends.registry import BACKENDS
 from robotlib.commands.shared.console import Publisher, hooks
-from robotlib.commands.shared.options import SubParsers, add_force, add_live, frame_rate, seed
+from robotlib.commands.shared.options import (
+    SubParsers,
+    add_force,
+    add_live,
+    frame_rate,
+    numbers,
+    seed,
+)
 from robotlib.common.errors import BadInput
 from robotlib.motion import FRAMES as MOTION_FRAMES
 from robotlib.motion.figures import FIGURES
@@ -82,12 +90,44 @@ def register(sub: SubParsers) -> None:
                         "it is planned (away from the robot; negative: towards it), unknown to "
                         "the plan: out of reach the pen leaves no ink, in the arm's path the "
                         "arm collides (default 0)")
+    add_board(p)
     p.add_argument("--no-log", action="store_true", help="do not write the perception log")
     p.add_argument("--publish", type=int, metavar="PORT",
                    help="stream every message to a station listening on 127.0.0.1:PORT "
                         "(station serve --listen PORT)")
     add_robot(p)
     p.set_defaults(func=run)
+
+
+def add_board(p: argparse.ArgumentParser) -> None:
+    """The robot's board at the path and figure levels (robotlib.backends.scene.robot_board)."""
+    from robotlib.backends.scene import board_names
+
+    g = p.add_argument_group("the robot's board (path and figure levels)")
+    g.add_argument("--board", choices=board_names(), default="default",
+                   help="a named board of robotlib/scenes/imitation.toml (default: default)")
+    g.add_argument("--board-size-m", type=numbers("a board size", 2), metavar="W,H",
+                   help="its width and height, metres")
+    g.add_argument("--board-distance-m", type=float, metavar="X",
+                   help="its centre's distance ahead of the robot's torso, metres")
+    g.add_argument("--board-height-m", type=float, metavar="Z",
+                   help="its centre's height above the robot's torso origin, metres")
+    g.add_argument("--board-tilt-deg", type=float, metavar="DEG",
+                   help="tilted back about its horizontal axis: 0 vertical .. 90 a table")
+    g.add_argument("--board-keep-out", type=numbers("a keep-out region", 4), action="append",
+                   metavar="U0,V0,U1,V1", help="a rectangle of the board (metres from its "
+                   "centre, u right, v up the board) never drawn in; repeat for more")
+
+
+def board_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The board options of the command line, as `ImitationConfig` fields."""
+    return {"board": getattr(args, "board", "default"),
+            "board_size_m": getattr(args, "board_size_m", None),
+            "board_distance_m": getattr(args, "board_distance_m", None),
+            "board_height_m": getattr(args, "board_height_m", None),
+            "board_tilt_deg": getattr(args, "board_tilt_deg", None),
+            "board_keep_out": None if getattr(args, "board_keep_out", None) is None
+            else tuple(args.board_keep_out)}
 
 
 def speed_fraction(text: str) -> float:
@@ -152,7 +192,7 @@ def config_from_args(args: argparse.Namespace) -> ImitationConfig:
         inverse_models=args.inverse_models, noise_sigma=args.noise,
         level=args.level or "auto", from_rest=args.from_rest, fps=args.fps, phase=args.phase,
         motion_frame=args.motion_frame or "auto",
-        board_offset_m=getattr(args, "board_offset_m", 0.0))
+        board_offset_m=getattr(args, "board_offset_m", 0.0), **board_options(args))
 
 
 def run(args: argparse.Namespace) -> int:

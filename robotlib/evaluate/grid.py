@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from robotlib.backends.registry import BACKENDS
-from robotlib.backends.scene import default_scene
+from robotlib.backends.scene import board_names, default_scene
 from robotlib.common.errors import BadInput
 from robotlib.motion.figures import FIGURES
 from robotlib.pipeline.config import (
@@ -38,7 +38,7 @@ from robotlib.robots import load_robot
 ALL = "all"
 #: The grid's dimensions besides the demonstration and the seed, which a summary groups by: in
 #: the order of a cell id, then the camera rate (the rate the cells ran at).
-DIMENSIONS = ("level", "perception", "robot", "inverse", "backend", "fps")
+DIMENSIONS = ("level", "perception", "robot", "inverse", "backend", "fps", "board")
 #: The main job's defaults (`ImitationConfig`), which a grid's dimensions default to.
 DEFAULTS: dict[str, Any] = {f.name: f.default for f in fields(ImitationConfig)}
 _UNSAFE = re.compile(r"[^A-Za-z0-9_+-]+")
@@ -88,6 +88,7 @@ class Cell:
     phase: float = 0.0  # where a recording's first frame falls, a fraction of a frame
     motion_frame: str = "auto"  # a recording's arm: its posture (body), its hand (world), or
     # the level's default (auto: `robotlib.pipeline.config.default_motion_frame`)
+    board: str = "default"  # the robot's named board (robotlib.backends.scene.board_names)
 
     @property
     def camera_fps(self) -> float:
@@ -119,6 +120,8 @@ class Cell:
             name += "-ph" + f"{self.phase:.4g}".replace(".", "p")
         if self.frame != default_motion_frame(self.level, recording=self.source == "motion"):
             name += "-" + self.frame
+        if self.board != "default":
+            name += "-on-" + _UNSAFE.sub("-", self.board)
         return ".".join([name, self.level, self.perception, self.robot, self.inverse,
                          self.backend, f"s{self.seed}"])
 
@@ -137,7 +140,7 @@ class Cell:
             perception=self.perception, robot=self.robot, backend=self.backend,
             inverse=self.inverse, seed=self.seed, noise_sigma=self.noise_sigma,
             level=self.level, from_rest=self.from_rest, fps=self.fps, phase=self.phase,
-            motion_frame=self.motion_frame)
+            motion_frame=self.motion_frame, board=self.board)
 
     def to_json(self) -> dict[str, Any]:
         return asdict(self)
@@ -273,6 +276,7 @@ class Grid:
     fps: tuple[float | None, ...] = (None,)  # camera rates; None: the scene's
     phases: tuple[float, ...] = (0.0,)  # sampling phases of the recordings, of a frame
     motion_frame: str = "auto"  # the recordings' arm frame (`robotlib.motion.FRAMES`), or auto
+    boards: tuple[str, ...] = ("default",)  # the robot's named boards
 
     @classmethod
     def build(cls, *, motions: Sequence[str] | None = None, figures: str | None = None,
@@ -282,7 +286,7 @@ class Grid:
               noise_sigma: float | None = None, markers: str | None = None,
               write_log: bool = False, from_rest: bool = False,
               fps_text: str | None = None, phase_count: int | None = None,
-              motion_frame: str | None = None) -> Grid:
+              motion_frame: str | None = None, boards: str | None = None) -> Grid:
         """The grid of the command-line options (each a comma-separated list, None for the
         main job's default: the level's is figure for motions and joints for figures), every
         name checked."""
@@ -311,27 +315,28 @@ class Grid:
             tuple(seeds(seeds_text)),
             float(DEFAULTS["noise_sigma"] if noise_sigma is None else noise_sigma),
             markers, write_log, from_rest, tuple(rates(fps_text)), tuple(phases(phase_count)),
-            motion_frame or "auto")
+            motion_frame or "auto", tuple(names("--boards", boards, board_names(), "default")))
         grid.check()
         return grid
 
     def cells(self) -> list[Cell]:
         """Every combination, the demonstration outermost."""
         return [Cell(self.source, demo, lv, pe, ro, inv, be, seed, self.noise_sigma,
-                     self.markers, self.write_log, self.from_rest, fps, phase, self.motion_frame)
-                for demo, lv, pe, ro, inv, be, fps, phase, seed in itertools.product(
+                     self.markers, self.write_log, self.from_rest, fps, phase, self.motion_frame,
+                     board)
+                for demo, lv, pe, ro, inv, be, fps, phase, board, seed in itertools.product(
                     self.demos, self.level, self.perception, self.robot, self.inverse,
-                    self.backend, self.fps, self.phases, self.seeds)]
+                    self.backend, self.fps, self.phases, self.boards, self.seeds)]
 
     def check(self) -> None:
         """Every combination of the dimensions is a configuration the main job accepts, and no
         two cells share an id (two motion files of the same name)."""
         demo = self.demos[0]
-        for lv, pe, ro, inv, be, fps in itertools.product(self.level, self.perception,
-                                                          self.robot, self.inverse,
-                                                          self.backend, self.fps):
+        for lv, pe, ro, inv, be, fps, board in itertools.product(
+                self.level, self.perception, self.robot, self.inverse, self.backend, self.fps,
+                self.boards):
             Cell(self.source, demo, lv, pe, ro, inv, be, self.seeds[0], self.noise_sigma,
-                 self.markers, fps=fps, motion_frame=self.motion_frame).config()
+                 self.markers, fps=fps, motion_frame=self.motion_frame, board=board).config()
         by_name: dict[str, str] = {}
         for d in self.demos:
             name = Cell(self.source, d, self.level[0], self.perception[0], self.robot[0],

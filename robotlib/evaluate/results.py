@@ -33,7 +33,8 @@ RESULTS = "results.csv"
 #   file's path), ``level``, ``perception``, ``robot``, ``inverse``, ``backend``, ``seed``,
 #   ``noise_sigma``, ``fps`` (the camera rate it ran at: its ``--fps``, or the scene's),
 #   ``phase`` (where a recording's first frame fell, of a frame: ``--phases``),
-#   ``motion_frame`` (a recording's arm frame: ``--motion-frame``, body or world);
+#   ``motion_frame`` (a recording's arm frame: ``--motion-frame``, body or world), ``board``
+#   (the robot's named board: ``--boards``);
 # - its label: ``subject`` (who demonstrated it, where known), ``action``,
 #   ``expected_figure``, ``expected_class`` (empty when unknown);
 # - how it went: ``status`` (ok, bad-input, error), ``tries`` (how many times a worker started
@@ -47,7 +48,7 @@ RESULTS = "results.csv"
 # - the run's cost, which differs between runs of the same grid (`VOLATILE`): ``cell_s``,
 #   ``worker`` and the ``timing_*`` columns.
 PARAMETERS = ("cell", "source", "demo", "level", "perception", "robot", "inverse", "backend",
-              "seed", "noise_sigma", "fps", "phase", "motion_frame")
+              "seed", "noise_sigma", "fps", "phase", "motion_frame", "board")
 LABELS = ("subject", "action", "expected_figure", "expected_class")
 STATUS = ("status", "tries", "error")
 #: Headline metrics: column -> path in metrics.json (DESIGN.md §8).
@@ -81,6 +82,8 @@ METRICS: dict[str, tuple[str, ...]] = {
     "drawing_inked_fraction": ("drawing", "inked_fraction"),
     "drawing_demo_class": ("drawing", "demo_class"),
     "drawing_robot_class": ("drawing", "robot_class"),
+    "drawing_layout_mode": ("drawing", "layout", "mode"),
+    "drawing_layout_scale": ("drawing", "layout", "scale"),
 }
 RECOGNITION = ("recognised_demo", "recognised_robot", "correct_demo", "correct_robot",
                "robot_ink")
@@ -114,7 +117,8 @@ def row(cell: Cell, record: Mapping[str, Any], metrics: Mapping[str, Any] | None
     out.update(cell=cell.id, source=cell.source, demo=cell.demo, level=cell.level,
                perception=cell.perception, robot=cell.robot, inverse=cell.inverse,
                backend=cell.backend, seed=cell.seed, noise_sigma=cell.noise_sigma,
-               fps=cell.camera_fps, phase=cell.phase, motion_frame=cell.frame)
+               fps=cell.camera_fps, phase=cell.phase, motion_frame=cell.frame,
+               board=cell.board)
     if label is not None:
         out.update(subject=label.subject, action=label.action,
                    expected_figure=label.figure.label if label.figure else None,

@@ -414,10 +414,22 @@ INK_LINE_M = 0.0015
 
 
 def _board_point(board: dict[str, Any], u: float, v: float, depth: float = 0.0) -> list[float]:
-    """A point of the board (u right, v up, depth behind the surface) in the view frame."""
+    """A point of the board (u right, v up the board, depth behind the surface) in the view
+    frame; a log from before the tilt has none (a vertical board)."""
     c, s_ = math.cos(board["yaw_rad"]), math.sin(board["yaw_rad"])
+    tilt = float(board.get("tilt_rad", 0.0))
+    ct, st = math.cos(tilt), math.sin(tilt)
+    into, right, up = (c * ct, s_ * ct, -st), (s_, -c, 0.0), (c * st, s_ * st, ct)
     x, y, z = board["centre_m"]
-    return [x + depth * c + u * s_, y + depth * s_ - u * c, z + v]
+    return [p + depth * a + u * b + v * e
+            for p, a, b, e in zip((x, y, z), into, right, up, strict=True)]
+
+
+def _board_orientation(board: dict[str, Any]) -> dict[str, float]:
+    """The board box's quaternion: its yaw about z, then its tilt about its own y."""
+    hy, ht = 0.5 * float(board["yaw_rad"]), 0.5 * float(board.get("tilt_rad", 0.0))
+    return {"x": -math.sin(hy) * math.sin(ht), "y": math.cos(hy) * math.sin(ht),
+            "z": math.sin(hy) * math.cos(ht), "w": math.cos(hy) * math.cos(ht)}
 
 
 @register(topics.PEN)
@@ -428,8 +440,7 @@ def _pen(m: dict[str, Any], t: int, ctx: Context) -> list[Out]:
     for smp in m["samples"]:
         if smp["down"]:
             ctx.ink.append(_board_point(board, smp["u_m"], smp["v_m"], -0.0005))
-    half_yaw = 0.5 * float(board["yaw_rad"])
-    quat = {"x": 0.0, "y": 0.0, "z": math.sin(half_yaw), "w": math.cos(half_yaw)}
+    quat = _board_orientation(board)
     w, h = board["size_m"]
     entity = {
         "timestamp": stamp(t), "frame_id": VIEW_FRAME, "id": "board",

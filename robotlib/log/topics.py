@@ -173,7 +173,12 @@ _SCHEMAS: dict[str, dict[str, Any]] = {
                 "required": ["centre_m", "yaw_rad", "size_m"],
                 "properties": {"centre_m": {**_vec(3), "description": "surface centre in V"},
                                "yaw_rad": {**_NUM, "description": "facing: +x of V turned"},
-                               "size_m": _vec(2)},
+                               "size_m": _vec(2),
+                               "tilt_rad": {**_NUM, "description": "tilted back about u: 0 "
+                                            "vertical, pi/2 a table (absent: 0)"},
+                               "keep_out_m": {"type": "array", "items": _vec(4),
+                                              "description": "rectangles u0, v0, u1, v1 "
+                                                             "never drawn in (absent: none)"}},
             },
             "samples": {"type": "array", "items": {
                 "type": "object",

@@ -150,8 +150,7 @@ class SimNao:
                         out.append(exc)
                     done.set()
                 if board is not None and not board_done:
-                    world.add_board(BoardPose((board[0], board[1], board[2]), board[3],
-                                              (board[4], board[5])))
+                    world.add_board(BoardPose.from_list(board))
                     board_done = True
                 with self.lock:
                     self._pursue(velocity)

@@ -18,7 +18,8 @@ from pathlib import Path
 from typing import Any
 
 from robotlib.backends.registry import BACKENDS
-from robotlib.backends.scene import default_scene
+from robotlib.backends.scene import default_scene, robot_board
+from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
 from robotlib.common.input_files import check_input_file
 from robotlib.motion import FRAMES as MOTION_FRAMES
@@ -83,6 +84,14 @@ class ImitationConfig:
     board_offset_m: float = 0.0  # the robot's board stands this much further along its normal
     # (away from the robot; negative: towards it) than where the plan put it, unknown to the
     # plan: a misplaced board (out of reach: no ink; in the arm's path: collisions)
+    board: str = "default"  # the robot's board at the path and figure levels: a named board
+    # of the scene file (robotlib.backends.scene.board_names), changed by the options below
+    board_size_m: tuple[float, float] | None = None  # its width and height
+    board_distance_m: float | None = None  # its centre's x in V (ahead of the torso)
+    board_height_m: float | None = None  # its centre's z in V
+    board_tilt_deg: float | None = None  # tilted back about u: 0 vertical, 90 a table
+    board_keep_out: tuple[tuple[float, float, float, float], ...] | None = None  # u0, v0,
+    # u1, v1 rectangles of the board never drawn in
     motion_frame: str = "auto"  # the recorded arm's frame (robotlib.motion.FRAMES): body, its
     # posture in the torso of each sample; world, the hand where it went, in the stance; auto:
     # `default_motion_frame` of the level
@@ -144,8 +153,42 @@ class ImitationConfig:
         if isinstance(offset, bool) or not isinstance(offset, int | float) or not math.isfinite(
                 offset):
             raise BadInput(f"--board-offset-m must be a finite number of metres, got {offset!r}")
+        self._check_board()
         if int(self.target_step) != self.target_step or self.target_step < 1:
             raise BadInput(f"target_step must be a whole number >= 1, got {self.target_step!r}")
+
+    def _check_board(self) -> None:
+        """The board options as tuples (a recorded configuration has lists), checked by
+        building the board; they apply at the path and figure levels only."""
+        for name in ("board_size_m", "board_keep_out"):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, list | tuple):
+                raise BadInput(f"--{name.replace('_', '-')} is a list of numbers, got "
+                               f"{value!r}")
+        if self.board_size_m is not None:
+            object.__setattr__(self, "board_size_m", tuple(self.board_size_m))
+        if self.board_keep_out is not None:
+            if not all(isinstance(k, list | tuple) for k in self.board_keep_out):
+                raise BadInput(f"--board-keep-out is rectangles U0,V0,U1,V1, got "
+                               f"{self.board_keep_out!r}")
+            object.__setattr__(self, "board_keep_out",
+                               tuple(tuple(k) for k in self.board_keep_out))
+        if not isinstance(self.board, str):
+            raise BadInput(f"--board is a board's name, got {self.board!r}")
+        changed = self.board != "default" or any(getattr(self, n) is not None for n in (
+            "board_size_m", "board_distance_m", "board_height_m", "board_tilt_deg",
+            "board_keep_out"))
+        _ = self.robot_board  # built, to check the options
+        if changed and self.level == JOINTS:
+            raise BadInput("the board options apply at the path and figure levels (the joints "
+                           "level puts its board where the joints take the pen)")
+
+    @property
+    def robot_board(self) -> BoardPose:
+        """The robot's board at the path and figure levels (`robotlib.backends.scene.
+        robot_board` of the board options)."""
+        return robot_board(self.board, self.board_size_m, self.board_distance_m,
+                           self.board_height_m, self.board_tilt_deg, self.board_keep_out)
 
     def check_files(self, motion: bool = True) -> ImitationConfig:
         """Raise BadInput unless the files this run reads exist (``motion``: the recording

@@ -18,16 +18,16 @@ from numpy.typing import NDArray
 
 from robotlib.arc_length import cumulative_arc_length
 from robotlib.backends.world import BoardPose
-from robotlib.common.errors import BadInput
+from robotlib.common.errors import BadInput, RuntimeFailure
 from robotlib.gesture import (
     GestureReading,
     Placement,
     Region,
     hand_path,
     pen_down_strokes,
-    place_in_region,
     read_gesture,
 )
+from robotlib.gesture.layout import Layout, plan_layout
 from robotlib.pipeline.config import FIGURE, PATH
 from robotlib.pipeline.pen_plan import PenPlan, lift_height, plan_pen
 from robotlib.pipeline.pen_reach import comfortable_region
@@ -82,19 +82,26 @@ class BoardStrokes:
     region: Region
     placement: Placement  # the strokes on the robot's board
     board: BoardPose
+    layout: Layout | None = None  # the program's figures on the board
 
 
 def board_strokes(arm: Arm, reading: GestureReading, board: BoardPose, figure: bool
                   ) -> BoardStrokes:
     """The reading's strokes on the board: the clean figure's (``figure``; the path's for a
-    drawing read as ``other``) or the path's pen-down strokes (see the module doc)."""
+    drawing read as ``other``) or the path's pen-down strokes (see the module doc), laid out
+    as a program of one figure in the board's comfortable region beside its keep-out regions
+    (`robotlib.gesture.layout.plan_layout`; a RuntimeFailure when it cannot be drawn)."""
     if figure and reading.figure.kind != "other":
         strokes, drawn_from = tuple(reading.figure.strokes), FIGURE
     else:
         strokes, drawn_from = pen_down_strokes(reading), PATH
-    region = comfortable_region(arm.robot.name, board, lift_height(arm))
-    return BoardStrokes(drawn_from, strokes, region,
-                        place_in_region(strokes, region, REGION_MARGIN_M), board)
+    try:
+        region = comfortable_region(arm.robot.name, board, lift_height(arm))
+    except BadInput as exc:
+        raise RuntimeFailure(f"nothing can be drawn on this board: {exc}") from None
+    layout = plan_layout((strokes,), region, board.keep_out_m, REGION_MARGIN_M)
+    placement = layout.figures[0]
+    return BoardStrokes(drawn_from, strokes, region, placement, board, layout)
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +118,7 @@ class GoalPlan:
     placement: Placement  # the strokes on the robot's board
     board: BoardPose
     pen: PenPlan
+    layout: Layout | None = None  # the program's figures on the board
 
 
 def plan_pen_of(arm: Arm, path_m: NDArray[np.float64], reading: GestureReading,
@@ -119,7 +127,7 @@ def plan_pen_of(arm: Arm, path_m: NDArray[np.float64], reading: GestureReading,
     led to it."""
     pen = plan_pen(arm, placed.board, placed.placement.strokes)
     return GoalPlan(path_m, reading, placed.drawn_from, placed.strokes_uv_m, placed.region,
-                    placed.placement, placed.board, pen)
+                    placed.placement, placed.board, pen, placed.layout)
 
 
 def target_demo_frames(plan: GoalPlan) -> NDArray[np.int64]:

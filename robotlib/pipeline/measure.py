@@ -144,7 +144,9 @@ def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: Imita
         tracking=TrackingErrors.of(ex, rep.targets.q,
                                    np.minimum(arm.velocity_limits,
                                               np.radians(config.max_speed_deg_s))),
-        board=rep.board, collisions=ex.collisions)
+        board=rep.board, collisions=ex.collisions,
+        layout=None if rep.goal is None or rep.goal.layout is None
+        else rep.goal.layout.describe())
 
 
 def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawing,
@@ -157,7 +159,8 @@ def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawi
     run_plots.plot_drawing(out / "drawing.png", drawing, title, ex.pen, pen_spec)
     if ex.scene_rgb is not None:
         run_plots.save_scene(out / "scene.png", ex.scene_rgb,
-                         None if ex.collisions is None else ex.collisions.summary())
+                             None if ex.collisions is None else ex.collisions.summary(),
+                             rep.board)
     run_plots.plot_joints(out / "joints.png", rep.joints.names, rep.joints.q, rep.smoothed.q,
                       rep.targets.q, rep.targets.frames, rep.closed_form.q, ex.measured,
                       rep.targets.frames[ex.step_target], title, config.camera_fps)

@@ -129,7 +129,8 @@ def pen_message(trace: PenTrace, start: int, end: int) -> dict[str, Any]:
     """The pen's samples [start, end) and its board, as a `topics.PEN` message."""
     b = trace.board
     return {"board": {"centre_m": list(b.centre_m), "yaw_rad": float(b.yaw_rad),
-                      "size_m": list(b.size_m)},
+                      "size_m": list(b.size_m), "tilt_rad": float(b.tilt_rad),
+                      "keep_out_m": [list(k) for k in b.keep_out_m]},
             "samples": [{"t_s": float(trace.times_s[k]), "u_m": _num(trace.uv_m[k, 0]),
                          "v_m": _num(trace.uv_m[k, 1]), "force_n": float(trace.force_n[k]),
                          "penetration_m": float(trace.penetration_m[k]),

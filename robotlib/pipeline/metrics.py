@@ -173,6 +173,7 @@ class Metrics:
     timing: Timing
     tracking: TrackingErrors | None = None  # how the executor followed its targets
     board: BoardPose | None = None  # the robot's board
+    layout: dict[str, Any] | None = None  # where the program was planned on it (path, figure)
     log_recovery: Recovery | None = None  # a damaged log read: what was recovered
     replayed_from: str | None = None  # a replay: the log it read
     collisions: CollisionTrace | None = None  # the arm's contacts (None: no contact backend)
@@ -200,10 +201,9 @@ class Metrics:
                         "source": d.source, "no_drawing_reason": d.no_drawing_reason,
                         "pen": None if d.pen is None else asdict(d.pen),
                         "board": None if self.board is None else {
-                            "centre_m": list(self.board.centre_m),
-                            "yaw_deg": float(np.degrees(self.board.yaw_rad)),
-                            "size_m": list(self.board.size_m),
-                            "rule": BOARD_RULES.get(d.level, BOARD_RULES["path"])}},
+                            **self.board.describe(),
+                            "rule": BOARD_RULES.get(d.level, BOARD_RULES["path"])},
+                        **({} if self.layout is None else {"layout": self.layout})},
             "inverse": {"joint_error_deg": asdict(self.inverse)},
             **({} if self.tracking is None else {"execution": {"tracking_error_deg": {
                 "rms": self.tracking.against_ideal.rms, "max": self.tracking.against_ideal_max,

@@ -168,21 +168,23 @@ def _largest_rectangle(ok: NDArray[np.bool_]) -> tuple[int, int, int, int]:
 
 def comfortable_region(robot: str, board: BoardPose, lift_m: float) -> Region:
     """The board's comfortable rectangle for the robot's pen, every cell reached both pressing
-    and ``lift_m`` off the board (where a pen-up move passes).
+    and ``lift_m`` off the board (where a pen-up move passes), on a board of any tilt (its
+    keep-out regions are the layout's business, `robotlib.pipeline.layout`).
 
     It is the largest axis-aligned rectangle of board cells (a grid at ``GRID_STEP_M``) that the
     pen all reaches, ``LIMIT_MARGIN_DEG`` inside every joint limit, with the pen within
     ``MAX_TILT_DEG`` of the normal: a cell is reached when some vector of a dense grid of the
     joint space puts the pen's contact point on the board there.
     """
-    return _region(robot, board.centre_m, board.yaw_rad, board.size_m, float(lift_m))
+    return _region(robot, board.centre_m, board.yaw_rad, board.size_m, float(lift_m),
+                   board.tilt_rad)
 
 
 @lru_cache(maxsize=8)
 def _region(robot: str, centre: tuple[float, float, float], yaw: float,
-            size: tuple[float, float], lift_m: float) -> Region:
+            size: tuple[float, float], lift_m: float, tilt: float) -> Region:
     arm = load_robot(robot).arm("right")
-    board = BoardPose(centre, yaw, size)
+    board = BoardPose(centre, yaw, size, tilt)
     # the pen's contact points over a grid of the joint space (within the margins): a board
     # cell is reached when some joint vector puts the contact point on the board there (and
     # some other ``lift_m`` off it), the pen squarely enough

@@ -15,7 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from robotlib.backends.scene import default_scene
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
 from robotlib.gesture import GestureReading
@@ -145,8 +144,8 @@ class Retarget:
         self.figure = figure
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
-        board = default_scene(context.config.robot).robot_board
-        return (board_strokes(context.arm, records[GestureReading], board, self.figure),)
+        return (board_strokes(context.arm, records[GestureReading], context.config.robot_board,
+                              self.figure),)
 
 
 class PenPlanned:

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.backends.ink import ink_image
-from robotlib.backends.world import PenTrace, RenderedView
+from robotlib.backends.world import BoardPose, PenTrace, RenderedView
 from robotlib.pipeline.drawing import Drawing
 from robotlib.robots.description import PenSpec
 
@@ -123,20 +123,42 @@ def collision_lines(summary: dict[str, Any] | None) -> list[str]:
 SCENE_LISTED = 6  # collisions listed on a scene view
 
 
+def board_line(board: BoardPose) -> str:
+    """The board as scene.png states it: size, where it stands, its tilt and keep-outs.
+
+    >>> board_line(BoardPose((0.18, -0.17, 0.11), 0.0, (0.3, 0.3), np.pi / 2, ((0, 0, 1, 1),)))
+    'board 30 x 30 cm at x 0.18, z 0.11 m, tilted 90 deg (a table), 1 keep-out (grey)'
+    """
+    w, h = board.size_m
+    tilt = float(np.degrees(board.tilt_rad))
+    what = "vertical" if tilt == 0 else f"tilted {tilt:g} deg" + (
+        " (a table)" if abs(tilt - 90.0) < 1e-9 else " back")
+    n = len(board.keep_out_m)
+    keep = f", {n} keep-out{'s' if n > 1 else ''} (grey)" if n else ""
+    x, _, z = board.centre_m
+    return f"board {100 * w:g} x {100 * h:g} cm at x {x:.2f}, z {z:.2f} m, {what}{keep}"
+
+
 def save_scene(path: Path, rgb: NDArray[np.uint8],
-               collisions: dict[str, Any] | None = None) -> None:
+               collisions: dict[str, Any] | None = None, board: BoardPose | None = None
+               ) -> None:
     """The robot at its board after drawing (like the thesis's Figs. 4.23-4.25), with its
-    collisions listed (`collision_lines`; red where a backend marked them); encoded in memory,
-    so that any path works (`robotlib.common.output_files.write_image`)."""
+    collisions listed (`collision_lines`; red where a backend marked them) and its board
+    (`board_line`); encoded in memory, so that any path works
+    (`robotlib.common.output_files.write_image`)."""
     import cv2
 
     from robotlib.common.output_files import write_image
 
     img = np.ascontiguousarray(rgb[:, :, ::-1])
-    for i, line in enumerate(collision_lines(collisions)):
+    lines = collision_lines(collisions)
+    for i, line in enumerate(lines):
         colour = (30, 30, 200) if collisions and collisions["count"] else (40, 120, 40)
         cv2.putText(img, line, (8, 20 + 18 * i), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1,
                     cv2.LINE_AA)
+    if board is not None:
+        cv2.putText(img, board_line(board), (8, img.shape[0] - 12), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.5, (60, 60, 60), 1, cv2.LINE_AA)
     write_image(path, img, overwrite=True)
 
 

@@ -48,6 +48,24 @@ def real_number(what: str, rule: str, ok: Callable[[float], bool]) -> Callable[[
     return _checked(float, "a number", what, rule, lambda v: math.isfinite(v) and ok(v))
 
 
+def numbers(what: str, n: int) -> Callable[[str], tuple[float, ...]]:
+    """An argparse type: ``what`` is ``n`` comma-separated numbers (each checked where it is
+    used)."""
+    def parse(text: str) -> tuple[float, ...]:
+        try:
+            values = tuple(float(v) for v in text.split(","))
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{what} is {n} numbers a,b,..., got {text!r}"
+                                             ) from None
+        if len(values) != n:
+            raise argparse.ArgumentTypeError(f"{what} is {n} comma-separated numbers, got "
+                                             f"{text!r}")
+        return values
+
+    parse.__name__ = what.split()[-1]
+    return parse
+
+
 seed = whole_number("a seed", 0)  # what numpy's generators take
 count = whole_number("a count", 1)
 frame_rate = real_number("a frame rate", f"{MIN_FPS:g}..{MAX_FPS:g} frames per second",
