@@ -98,6 +98,11 @@ def config_record(config: ImitationConfig) -> dict[str, Any]:
            "fps": config.camera_fps, "inverse_workspace": workspace}
     if config.board_offset_m:
         out["board_offset_m"] = config.board_offset_m
+    if config.level != "joints":  # the robot's board (robotlib.backends.scene.robot_board)
+        out["board"] = config.board
+        out.update({name: getattr(config, name) for name in (
+            "board_size_m", "board_distance_m", "board_height_m", "board_tilt_deg",
+            "board_keep_out") if getattr(config, name) is not None})
     if config.motion_path is not None:  # how the recording was read
         out.update(phase=config.phase, motion_frame=config.motion_frame)
     return out
