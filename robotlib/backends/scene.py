@@ -130,3 +130,31 @@ def default_scene(robot: str | None = None, recording: bool = False) -> Scene:
                   floor_z_m=float(d["floor_z_m"]), wall_x_m=float(d["wall_x_m"]),
                   camera_fps=float(d["camera_fps"]))
     return scene if robot is None else replace(scene, robot=robot)
+
+
+def posture_names() -> tuple[str, ...]:
+    """The named arm postures of the scene file (``[arm_postures]``)."""
+    return tuple(scenes.load("imitation")["arm_postures"])
+
+
+def arm_posture(text: str, limits_rad: Sequence[Sequence[float]]) -> tuple[float, ...]:
+    """A start posture of the robot's arm (radians): a name of `posture_names` or its joint
+    values in degrees, ``P,R,Y,E``; BadInput for an unknown name, a bad number or a value
+    outside the joint's limits (``limits_rad``: (J, 2))."""
+    postures = scenes.load("imitation")["arm_postures"]
+    if text in postures:
+        values = [float(v) for v in postures[text]]
+    else:
+        try:
+            values = [float(v) for v in text.split(",")]
+        except ValueError:
+            raise BadInput(f"--arm-start is a posture ({', '.join(postures)}) or "
+                           f"{len(limits_rad)} joint angles in degrees, got {text!r}") from None
+    if len(values) != len(limits_rad) or not all(math.isfinite(v) for v in values):
+        raise BadInput(f"--arm-start is a posture ({', '.join(postures)}) or "
+                       f"{len(limits_rad)} finite joint angles in degrees, got {text!r}")
+    for k, (v, (lo, hi)) in enumerate(zip(values, limits_rad, strict=True)):
+        if not math.radians(v) >= lo - 1e-9 or not math.radians(v) <= hi + 1e-9:
+            raise BadInput(f"--arm-start: joint {k + 1} at {v:g} deg is outside its limits "
+                           f"{math.degrees(lo):.1f}..{math.degrees(hi):.1f} deg")
+    return tuple(math.radians(v) for v in values)

@@ -114,6 +114,11 @@ def add_board(p: argparse.ArgumentParser) -> None:
                    help="its centre's height above the robot's torso origin, metres")
     g.add_argument("--board-tilt-deg", type=float, metavar="DEG",
                    help="tilted back about its horizontal axis: 0 vertical .. 90 a table")
+    g.add_argument("--arm-start", metavar="NAME|P,R,Y,E",
+                   help="the arm's start posture: one of robotlib/scenes/imitation.toml's "
+                        "[arm_postures] (rest, raised, side, folded) or four joint angles in "
+                        "degrees; the pen comes to the board from there clear of it (default: "
+                        "the arm starts over the first stroke)")
     g.add_argument("--board-keep-out", type=numbers("a keep-out region", 4), action="append",
                    metavar="U0,V0,U1,V1", help="a rectangle of the board (metres from its "
                    "centre, u right, v up the board) never drawn in; repeat for more")
@@ -127,7 +132,8 @@ def board_options(args: argparse.Namespace) -> dict[str, Any]:
             "board_height_m": getattr(args, "board_height_m", None),
             "board_tilt_deg": getattr(args, "board_tilt_deg", None),
             "board_keep_out": None if getattr(args, "board_keep_out", None) is None
-            else tuple(args.board_keep_out)}
+            else tuple(args.board_keep_out),
+            "arm_start": getattr(args, "arm_start", None)}
 
 
 def speed_fraction(text: str) -> float:

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from robotlib.backends.registry import BACKENDS
-from robotlib.backends.scene import default_scene, robot_board
+from robotlib.backends.scene import arm_posture, default_scene, robot_board
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
 from robotlib.common.input_files import check_input_file
@@ -92,6 +92,9 @@ class ImitationConfig:
     board_tilt_deg: float | None = None  # tilted back about u: 0 vertical, 90 a table
     board_keep_out: tuple[tuple[float, float, float, float], ...] | None = None  # u0, v0,
     # u1, v1 rectangles of the board never drawn in
+    arm_start: str | None = None  # where the robot's arm starts at the path and figure levels:
+    # a posture of the scene file or joint degrees (robotlib.backends.scene.arm_posture); None:
+    # at the pen plan's first target
     motion_frame: str = "auto"  # the recorded arm's frame (robotlib.motion.FRAMES): body, its
     # posture in the torso of each sample; world, the hand where it went, in the stance; auto:
     # `default_motion_frame` of the level
@@ -179,9 +182,25 @@ class ImitationConfig:
             "board_size_m", "board_distance_m", "board_height_m", "board_tilt_deg",
             "board_keep_out"))
         _ = self.robot_board  # built, to check the options
+        if self.arm_start is not None:
+            if not isinstance(self.arm_start, str):
+                raise BadInput(f"--arm-start is a posture's name or joint degrees, got "
+                               f"{self.arm_start!r}")
+            _ = self.start_q
+            if self.level == JOINTS:
+                raise BadInput("--arm-start applies at the path and figure levels (the joints "
+                               "level starts at its first posture)")
         if changed and self.level == JOINTS:
             raise BadInput("the board options apply at the path and figure levels (the joints "
                            "level puts its board where the joints take the pen)")
+
+    @property
+    def start_q(self) -> tuple[float, ...] | None:
+        """The arm's start posture (radians), or None: at the pen plan's first target."""
+        if self.arm_start is None:
+            return None
+        limits = load_robot(self.robot).arm("right").limits
+        return arm_posture(self.arm_start, [(float(a), float(b)) for a, b in limits])
 
     @property
     def robot_board(self) -> BoardPose:

@@ -102,7 +102,7 @@ def config_record(config: ImitationConfig) -> dict[str, Any]:
         out["board"] = config.board
         out.update({name: getattr(config, name) for name in (
             "board_size_m", "board_distance_m", "board_height_m", "board_tilt_deg",
-            "board_keep_out") if getattr(config, name) is not None})
+            "board_keep_out", "arm_start") if getattr(config, name) is not None})
     if config.motion_path is not None:  # how the recording was read
         out.update(phase=config.phase, motion_frame=config.motion_frame)
     return out

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from robotlib.arc_length import resample_by_arc_length
 from robotlib.backends.world import BoardPose
-from robotlib.common.errors import BadInput
+from robotlib.common.errors import BadInput, RuntimeFailure
 from robotlib.pipeline.pen_reach import pen_ik
 from robotlib.pipeline.records import Targets
 from robotlib.robots import Arm
@@ -29,6 +29,21 @@ TRACE_STEP_M = 0.002
 MOVE_STEP_M = 0.01
 DESCENT_STEPS = 4
 CLEARANCE_M = 0.01
+#: From a start posture the pen first goes to a point this far off the board along its normal,
+#: in front of the first stroke's start, then down to it. The board stands near the arm's
+#: forward reach: on the default board the pen IK holds it 3 cm off over the whole region
+#: centre, not 4 (`pen_ik(..., lift_m=0.04)` misses by 5-9 mm); the lifted pen-up moves are
+#: 2 cm off (`lift_height`).
+APPROACH_OFF_M = 0.03
+APPROACH_FAR_M = 0.10  # and first as far off as the arm holds it, up to this (m)
+APPROACH_STEP_RAD = np.radians(3.0)  # the joint-space path from the start, in steps this fine
+#: A link nearer the board than this, over the board's face, counts as touching it: the links'
+#: 15 mm collision radius (robotlib/robots/data/nao-v32.toml) and 5 mm of air.
+ARM_CLEARANCE_M = 0.02
+#: The pen's tip (its only colliding part) may come this near the board on the way (m): the
+#: joint path from a start posture to the approach dips the tip to 0.7-1.3 cm off the default
+#: board (the tip's centre; rest, raised, side), since the approach holds it only 3 cm off.
+PEN_AIR_M = 0.005
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,3 +138,70 @@ def plan_pen(arm: Arm, board: BoardPose, strokes: Sequence[ArrayLike],
     # ends where planned
     sol = pen_ik(arm, board, uv, q0=q0, lift_m=lift, along_axis=down_or_up)
     return PenPlan(uv, lift, which, sol.q, sol.reached, sol.error_m)
+
+
+def _clear_of_board(arm: Arm, board: BoardPose, q: NDArray[np.float64]) -> bool:
+    """Whether every posture keeps the arm's links (elbow to wrist to hand, sampled)
+    `ARM_CLEARANCE_M` and the pen's contact point `PEN_AIR_M` in front of the board, wherever
+    they are over the board's face."""
+    points = arm.points(q)
+    pen = arm.robot.description.pen
+    assert pen is not None
+    tip, axis = arm.pen(q)
+    chain = [points["elbow"], points["wrist"], points["hand"]]
+    links = np.stack([a + t * (b - a) for a, b in zip(chain[:-1], chain[1:], strict=True)
+                      for t in np.linspace(0.0, 1.0, 6)])
+    w, h = board.size_m
+    for where, clearance in ((links, ARM_CLEARANCE_M), (tip + axis * pen.tip_radius_m,
+                                                        PEN_AIR_M)):
+        depth, u, v = np.moveaxis(board.to_board(where), -1, 0)
+        over = (np.abs(u) <= w / 2 + clearance) & (np.abs(v) <= h / 2 + clearance)
+        if np.any(over & (depth > -clearance)):
+            return False
+    return True
+
+
+def approach_from(arm: Arm, board: BoardPose, start_q: ArrayLike, plan: PenPlan) -> PenPlan:
+    """The plan with the way to it from ``start_q`` in front: in joint space to a posture that
+    holds the pen `APPROACH_OFF_M` off the board along its normal before the first stroke's
+    start (as near as the IK reaches, at least a pen-up move's lift), never touching the board
+    (`ARM_CLEARANCE_M`), then to the plan's first target (the pen lifted over that start).
+    RuntimeFailure when the arm cannot get there clear of the board, or cannot hold the pen
+    off it there."""
+    start = arm.check(start_q)
+    first = plan.uv_m[0][None]
+    pen = arm.robot.description.pen
+    assert pen is not None
+
+    def lifted(q: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(depth, u, v) of the contact point, the spring half compressed (as `lift_m`)."""
+        tip, axis = arm.pen(q, compression_m=pen.travel_m / 2)
+        return board.to_board(tip + axis * pen.tip_radius_m)
+
+    # as far off as the arm holds the pen over the first start, then APPROACH_OFF_M off
+    q_far = pen_ik(arm, board, first, q0=plan.q[0], lift_m=APPROACH_FAR_M).q[0]
+    q_off = pen_ik(arm, board, first, q0=q_far, lift_m=APPROACH_OFF_M).q[0]
+    held = -float(lifted(q_off)[0])
+    if held < lift_height(arm):  # not even as far off as a pen-up move
+        raise RuntimeFailure(f"the pen cannot be held off the board before the first stroke "
+                             f"(at most {held * 100:.1f} cm): no way to bring it there")
+
+    def leg(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+        n = max(1, int(np.ceil(np.max(np.abs(b - a)) / APPROACH_STEP_RAD)))
+        return np.asarray(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
+
+    to_off = np.concatenate([start[None], leg(start, q_far), leg(q_far, q_off)])
+    fine = np.concatenate([start[None]] + [leg(a, b) for a, b in zip(to_off[:-1], to_off[1:],
+                                                                      strict=True)])
+    if not _clear_of_board(arm, board, fine):
+        raise RuntimeFailure("the arm cannot come to the board from its start posture without "
+                             "touching the board on the way (choose another --arm-start)")
+    q = np.concatenate([to_off, leg(q_off, plan.q[0])[:-1]])
+    contact = lifted(q)
+    n = len(q)
+    return PenPlan(np.concatenate([contact[:, 1:], plan.uv_m]),
+                   np.concatenate([-contact[:, 0], plan.lift_m]),
+                   np.concatenate([np.full(n, -1, dtype=np.int64), plan.stroke]),
+                   np.concatenate([q, plan.q]), np.concatenate([np.ones(n, dtype=bool),
+                                                               plan.reached]),
+                   np.concatenate([np.zeros(n), plan.error_m]))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +32,7 @@ from robotlib.pipeline.goal import (
     target_demo_frames,
 )
 from robotlib.pipeline.inverse import INVERSE_MODELS, InverseModel, solve
+from robotlib.pipeline.pen_plan import approach_from
 from robotlib.pipeline.records import (
     HandPath,
     InverseJoints,
@@ -155,6 +156,9 @@ class PenPlanned:
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
         plan = plan_pen_of(context.arm, records[HandPath].path_m, records[GestureReading],
                            records[BoardStrokes])
+        start = context.config.start_q
+        if start is not None:  # from the start posture to the board, clear of it
+            plan = replace(plan, pen=approach_from(context.arm, plan.board, start, plan.pen))
         return (plan, Targets(context.arm.joint_names, plan.pen.q, target_demo_frames(plan)),
                 plan.board)
 
