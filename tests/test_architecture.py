@@ -244,6 +244,7 @@ ONE_OF_EACH: dict[str, str] = {
     "cumulative_arc_length": "robotlib/arc_length.py",
     "hand_path": "robotlib/gesture/read.py",
     "moving_average": "robotlib/pipeline/smooth.py",
+    "plan_layout": "robotlib/gesture/layout.py",
 }
 
 

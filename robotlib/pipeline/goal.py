@@ -35,6 +35,12 @@ from robotlib.robots import Arm, load_robot
 from vision.stick_figure import stick_directions
 
 REGION_MARGIN_M = 0.01  # free border kept inside the comfortable region
+#: On a thin region the border is at most this share of its shorter side: the region's edges
+#: are verified reachable (`pen_reach.comfortable_region`), and a full 1 cm border left a
+#: 1.5 cm strip of the 3.5 cm region of the board tilted 30 deg back, where the robot's
+#: circle, triangle and cross were read as `other` (`robotlib evaluate --figures circle,
+#: triangle,cross,line-left --level figure --from-rest --boards all`, README).
+SMALL_REGION_MARGIN_SHARE = 0.15
 
 
 def arm_length_m() -> tuple[float, float]:
@@ -99,7 +105,8 @@ def board_strokes(arm: Arm, reading: GestureReading, board: BoardPose, figure: b
         region = comfortable_region(arm.robot.name, board, lift_height(arm))
     except BadInput as exc:
         raise RuntimeFailure(f"nothing can be drawn on this board: {exc}") from None
-    layout = plan_layout((strokes,), region, board.keep_out_m, REGION_MARGIN_M)
+    margin = min(REGION_MARGIN_M, SMALL_REGION_MARGIN_SHARE * min(region.size_m))
+    layout = plan_layout((strokes,), region, board.keep_out_m, margin)
     placement = layout.figures[0]
     return BoardStrokes(drawn_from, strokes, region, placement, board, layout)
 
