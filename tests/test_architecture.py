@@ -247,6 +247,7 @@ ONE_OF_EACH: dict[str, str] = {
     "parse_program": "robotlib/motion/program.py",
     "read_program": "robotlib/gesture/program.py",
     "compose_motions": "robotlib/motion/program.py",
+    "plan_layout": "robotlib/gesture/layout.py",
 }
 
 

@@ -18,8 +18,9 @@ from numpy.typing import NDArray
 
 from robotlib.arc_length import cumulative_arc_length
 from robotlib.backends.world import BoardPose
-from robotlib.common.errors import BadInput
-from robotlib.gesture import GestureReading, Placement, Region, hand_path, place_in_region
+from robotlib.common.errors import BadInput, RuntimeFailure
+from robotlib.gesture import GestureReading, Placement, Region, hand_path
+from robotlib.gesture.layout import Layout, plan_layout
 from robotlib.gesture.program import ProgramReading, read_program
 from robotlib.pipeline.config import FIGURE, PATH
 from robotlib.pipeline.pen_plan import PenPlan, lift_height, plan_pen
@@ -28,6 +29,12 @@ from robotlib.robots import Arm, load_robot
 from vision.stick_figure import stick_directions
 
 REGION_MARGIN_M = 0.01  # free border kept inside the comfortable region
+#: On a thin region the border is at most this share of its shorter side: the region's edges
+#: are verified reachable (`pen_reach.comfortable_region`), and a full 1 cm border left a
+#: 1.5 cm strip of the 3.5 cm region of the board tilted 30 deg back, where the robot's
+#: circle, triangle and cross were read as `other` (`robotlib evaluate --figures circle,
+#: triangle,cross,line-left --level figure --from-rest --boards all`, README).
+SMALL_REGION_MARGIN_SHARE = 0.15
 
 
 def arm_length_m() -> tuple[float, float]:
@@ -83,6 +90,7 @@ class BoardStrokes:
     region: Region
     placements: tuple[Placement, ...]  # each figure's strokes on the robot's board
     board: BoardPose
+    layout: Layout | None = None  # the program's figures on the board
 
     @property
     def strokes_uv_m(self) -> tuple[NDArray[np.float64], ...]:
@@ -108,17 +116,16 @@ def program_strokes(program: ProgramReading, figure: bool) -> tuple[ProgramStrok
 def board_strokes(arm: Arm, strokes: ProgramStrokes, board: BoardPose, drawn_from: str
                   ) -> BoardStrokes:
     """The program's strokes (each figure's, as `program_strokes` lays them out) placed on the
-    robot's board: all figures scaled and moved as one into the comfortable region, which
-    keeps their layout (`place_in_region` on the joined strokes), then split back into each
-    figure's placement."""
-    region = comfortable_region(arm.robot.name, board, lift_height(arm))
-    joined = place_in_region([s for f in strokes for s in f], region, REGION_MARGIN_M)
-    placements, k = [], 0
-    for f in strokes:
-        placements.append(Placement(joined.strokes[k:k + len(f)], joined.scale,
-                                    joined.centre_in_m, joined.centre_out_m))
-        k += len(f)
-    return BoardStrokes(drawn_from, strokes, region, tuple(placements), board)
+    robot's board by `robotlib.gesture.layout.plan_layout`: in the board's comfortable region,
+    beside its keep-out regions, the demonstrated layout kept, scaled as one or re-laid (a
+    RuntimeFailure when it cannot be drawn)."""
+    try:
+        region = comfortable_region(arm.robot.name, board, lift_height(arm))
+    except BadInput as exc:
+        raise RuntimeFailure(f"nothing can be drawn on this board: {exc}") from None
+    margin = min(REGION_MARGIN_M, SMALL_REGION_MARGIN_SHARE * min(region.size_m))
+    layout = plan_layout(strokes, region, board.keep_out_m, margin)
+    return BoardStrokes(drawn_from, strokes, region, layout.figures, board, layout)
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +143,11 @@ class GoalPlan:
     @property
     def reading(self) -> GestureReading:
         return self.program.readings[0]
+
+    @property
+    def layout(self) -> Layout | None:
+        """The program's figures on the board."""
+        return self.placed.layout
 
     @property
     def strokes_uv_m(self) -> tuple[NDArray[np.float64], ...]:

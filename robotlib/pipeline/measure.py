@@ -142,6 +142,11 @@ def config_record(config: ImitationConfig) -> dict[str, Any]:
            "fps": config.camera_fps, "inverse_workspace": workspace}
     if config.board_offset_m:
         out["board_offset_m"] = config.board_offset_m
+    if config.level != "joints":  # the robot's board (robotlib.backends.scene.robot_board)
+        out["board"] = config.board
+        out.update({name: getattr(config, name) for name in (
+            "board_size_m", "board_distance_m", "board_height_m", "board_tilt_deg",
+            "board_keep_out", "arm_start") if getattr(config, name) is not None})
     if config.motion_path is not None:  # how the recording was read
         out.update(phase=config.phase, motion_frame=config.motion_frame)
     return out
@@ -188,7 +193,9 @@ def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: Imita
         tracking=TrackingErrors.of(ex, rep.targets.q,
                                    np.minimum(arm.velocity_limits,
                                               np.radians(config.max_speed_deg_s))),
-        board=rep.board, collisions=ex.collisions)
+        board=rep.board, collisions=ex.collisions,
+        layout=None if rep.goal is None or rep.goal.layout is None
+        else rep.goal.layout.describe())
 
 
 def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawing,
@@ -201,7 +208,8 @@ def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawi
     run_plots.plot_drawing(out / "drawing.png", drawing, title, ex.pen, pen_spec)
     if ex.scene_rgb is not None:
         run_plots.save_scene(out / "scene.png", ex.scene_rgb,
-                         None if ex.collisions is None else ex.collisions.summary())
+                             None if ex.collisions is None else ex.collisions.summary(),
+                             rep.board)
     run_plots.plot_joints(out / "joints.png", rep.joints.names, rep.joints.q, rep.smoothed.q,
                       rep.targets.q, rep.targets.frames, rep.closed_form.q, ex.measured,
                       rep.targets.frames[ex.step_target], title, config.camera_fps)

@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from robotlib.backends.scene import default_scene
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput
 from robotlib.gesture import GestureReading
@@ -35,6 +34,7 @@ from robotlib.pipeline.goal import (
     target_demo_frames,
 )
 from robotlib.pipeline.inverse import INVERSE_MODELS, InverseModel, solve
+from robotlib.pipeline.pen_plan import approach_from
 from robotlib.pipeline.records import (
     HandPath,
     InverseJoints,
@@ -148,9 +148,8 @@ class Retarget:
         self.figure = figure
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
-        board = default_scene(context.config.robot).robot_board
         strokes, drawn_from = program_strokes(records[ProgramReading], self.figure)
-        return (board_strokes(context.arm, strokes, board, drawn_from),)
+        return (board_strokes(context.arm, strokes, context.config.robot_board, drawn_from),)
 
 
 class PenPlanned:
@@ -160,6 +159,9 @@ class PenPlanned:
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
         plan = plan_pen_of(context.arm, records[HandPath].path_m, records[ProgramReading],
                            records[BoardStrokes])
+        start = context.config.start_q
+        if start is not None:  # from the start posture to the board, clear of it
+            plan = replace(plan, pen=approach_from(context.arm, plan.board, start, plan.pen))
         return (plan, Targets(context.arm.joint_names, plan.pen.q, target_demo_frames(plan)),
                 plan.board)
 
