@@ -563,3 +563,19 @@ def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "cannot reach the Dask scheduler" in lines[0], proc.stderr
     assert "Traceback" not in proc.stderr + proc.stdout
+
+
+def test_the_recognition_table_leaves_out_actions_no_cell_judged():
+    """A program's cells are judged as programs (`summary.program_table`), not figure by
+    figure: their action has no line of dashes in the figures' table, and a grid of programs
+    alone has no such table."""
+    def r(action, expected, correct):
+        return {"level": "figure", "perception": "perspective", "robot": "nao",
+                "inverse": "nets", "backend": "pybullet", "status": "ok", "tries": 1,
+                "action": action, "demo": f"/d/{action}.trc", "expected_figure": expected,
+                "expected_class": None, "recognised_demo": expected if correct else None,
+                "correct_demo": correct, "recognised_robot": None, "correct_robot": None}
+    program = r("circle*2", None, None)
+    both = summ.recognition_table(summ.summarise([r("a1", "line left", True), program]))
+    assert "a1" in both and "circle*2" not in both
+    assert summ.recognition_table(summ.summarise([program])) == ""

@@ -401,6 +401,10 @@ def recognition_table(summary: Mapping[str, Any]) -> str:
         "level", "perception"]
     lines = []
     for g in groups:
+        judged = {a for rec in (g["recognition"][s] for s in SIDES) if rec
+                  for a, v in rec["per_action"].items() if v["judged"]}
+        if not judged:  # programs only: judged in their own table (`program_table`)
+            continue
         lines.append("recognised figures, " + ", ".join(str(g[d]) for d in dims)
                      + " (action, expected: demonstrator's drawing / robot's drawing)")
         demo, robot = g["recognition"]["demo"], g["recognition"]["robot"]
@@ -410,6 +414,8 @@ def recognition_table(summary: Mapping[str, Any]) -> str:
         if repeated:
             lines[-1] += "; then the demonstrations right in every cell"
         for action, v in ref["per_action"].items():
+            if action not in judged:
+                continue
             cells, always = [], []
             for rec in (demo, robot):
                 a = None if rec is None else rec["per_action"].get(action)
