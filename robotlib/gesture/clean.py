@@ -11,8 +11,10 @@ An unrecognised path is drawn as it was.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from robotlib.gesture import records
 from robotlib.gesture.records import EllipseFit
@@ -77,11 +79,18 @@ def ellipse_points(e: EllipseFit, n: int = CIRCLE_POINTS) -> NDArray[np.float64]
     return np.asarray(e.centre_m + local @ rot.T)
 
 
+def strokes_box(strokes: Sequence[ArrayLike]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The (lo, hi) corners of the strokes' bounding box (each (2,)), over their finite
+    points (a NaN row is a missing point)."""
+    pts = np.concatenate([np.asarray(s, dtype=float).reshape(-1, 2) for s in strokes])
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    return pts.min(axis=0), pts.max(axis=0)
+
+
 def strokes_size(strokes: tuple[NDArray[np.float64], ...]) -> tuple[float, float]:
     """(w, h): width and height of the strokes' bounding box, metres."""
-    pts = np.concatenate(strokes)
-    w, h = np.ptp(pts, axis=0)
-    return float(w), float(h)
+    lo, hi = strokes_box(strokes)
+    return float(hi[0] - lo[0]), float(hi[1] - lo[1])
 
 
 def densify(strokes: tuple[NDArray[np.float64], ...], step_m: float

@@ -3,11 +3,11 @@ one, or re-laid in reading order, never inking a keep-out region.
 
 `plan_layout(figures, region, keep_out)` takes the figures' strokes on the demonstrator's
 plane (their relative positions and sizes are the demonstrated layout), the board rectangle
-the pen reaches comfortably and the rectangles not to draw in, and gives a `Layout`: its mode
-(`KEPT`, `SCALED`, `RELAID`), the common scale and each figure's placement; a program that
-cannot be drawn at all is a `RuntimeFailure` that says what could be. A single figure on a
-free board is `place_in_region`'s placement. Geometry only: the region comes from the robot's
-kinematics elsewhere (`robotlib.pipeline.pen_reach`).
+the pen reaches comfortably and the rectangles not to draw in, and gives a `BoardLayout`: its
+mode (`KEPT`, `SCALED`, `RELAID`), the common scale and each figure's placement; a program
+that cannot be drawn at all is a `RuntimeFailure` that says what could be. A single figure on
+a free board is `place_in_region`'s placement. Geometry only: the region comes from the
+robot's kinematics elsewhere (`robotlib.pipeline.pen_reach`).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robotlib.common.errors import BadInput, RuntimeFailure
+from robotlib.gesture.clean import densify, strokes_box
 from robotlib.gesture.retarget import Placement, Region, place_in_region
 
 KEPT, SCALED, RELAID = "kept", "scaled", "relaid"
@@ -39,7 +40,7 @@ OFFSET_STEP_M = 0.005  # the positions tried for a figure's centre, on a grid th
 
 
 @dataclass(frozen=True, eq=False)
-class Layout:
+class BoardLayout:
     """A program placed on the board: the mode, the common scale (board metres per
     demonstrated metre) and each figure's placement, in the program's order."""
 
@@ -62,10 +63,8 @@ class Layout:
     def describe(self) -> dict[str, Any]:
         """metrics.json's ``drawing.board_layout``: the mode, the scale, the region and each
         figure's bounding box on the board."""
-        boxes = []
-        for p in self.figures:
-            pts = np.concatenate(p.strokes)
-            boxes.append([float(v) for v in (*pts.min(axis=0), *pts.max(axis=0))])
+        boxes = [[float(v) for v in np.concatenate(strokes_box(p.strokes))]
+                 for p in self.figures]
         r = self.region
         return {"mode": self.mode, "scale": self.scale, "figures": len(self.figures),
                 "region_m": [r.u0_m, r.v0_m, r.u1_m, r.v1_m], "figure_boxes_m": boxes,
@@ -86,23 +85,6 @@ def _arrays(figures: Sequence[Sequence[ArrayLike]]) -> list[list[NDArray[np.floa
     return out
 
 
-def _box(strokes: Sequence[NDArray[np.float64]]) -> tuple[NDArray[np.float64],
-                                                         NDArray[np.float64]]:
-    pts = np.concatenate(strokes)
-    return pts.min(axis=0), pts.max(axis=0)
-
-
-def _dense(strokes: Sequence[NDArray[np.float64]], step: float) -> NDArray[np.float64]:
-    """Every stroke's points with its segments cut to at most ``step`` (a lone point kept)."""
-    out = []
-    for s in strokes:
-        out.append(s[:1])
-        for a, b in zip(s[:-1], s[1:], strict=True):
-            n = max(1, int(np.ceil(np.linalg.norm(b - a) / step)))
-            out.append(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
-    return np.concatenate(out)
-
-
 def _keep_out(keep_out: Sequence[ArrayLike]) -> tuple[tuple[float, float, float, float], ...]:
     out = []
     for k in keep_out:
@@ -121,11 +103,11 @@ def _fit(strokes: Sequence[NDArray[np.float64]], box: Region, keep: NDArray[np.f
     about the box's centre, or against an edge of the box) at which the strokes lie inside
     ``box`` and no point of their pen-down path comes within the clearance of a keep-out
     rectangle (``keep`` (R, 4), already widened by it)."""
-    lo, hi = _box(strokes)
+    lo, hi = strokes_box(strokes)
     extent, centre_in = hi - lo, (lo + hi) / 2
     if not scales:
         return None
-    dense = _dense(strokes, SAMPLE_STEP_M / max(scales)) - centre_in
+    dense = np.concatenate(densify(tuple(strokes), SAMPLE_STEP_M / max(scales))) - centre_in
     mid = box.centre_m
     for s in scales:
         half = s * extent / 2
@@ -172,7 +154,7 @@ def _scales(top: float, bottom: float) -> list[float]:
 def reading_order(figures: Sequence[Sequence[NDArray[np.float64]]]) -> list[int]:
     """The figures' indices left to right, top to bottom: a figure starts a new row when its
     centre is below the row's first by more than half the taller one's height."""
-    boxes = [_box(f) for f in figures]
+    boxes = [strokes_box(f) for f in figures]
     centres = [(lo + hi) / 2 for lo, hi in boxes]
     heights = [float(hi[1] - lo[1]) for lo, hi in boxes]
     by_top = sorted(range(len(figures)), key=lambda i: -centres[i][1])
@@ -187,7 +169,7 @@ def reading_order(figures: Sequence[Sequence[NDArray[np.float64]]]) -> list[int]
 
 
 def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
-                keep_out: Sequence[ArrayLike] = (), margin_m: float = 0.01) -> Layout:
+                keep_out: Sequence[ArrayLike] = (), margin_m: float = 0.01) -> BoardLayout:
     """The program's figures on the board (see the module doc).
 
     The robot draws a figure as large as the region holds it (`place_in_region`, less
@@ -217,14 +199,14 @@ def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
         raise BadInput(f"layout: a margin of {margin_m} m leaves no room in {region}") from None
     alone = [place_in_region(f, region, margin_m) for f in figs]
     top = min(p.scale for p in alone)
-    largest = max(float(np.max(hi - lo)) for lo, hi in map(_box, figs))
+    largest = max(float(np.max(hi - lo)) for lo, hi in map(strokes_box, figs))
     smallest = MIN_FIGURE_M / largest
     every = [s for f in figs for s in f]
-    lo, hi = _box(every)
+    lo, hi = strokes_box(every)
     centre_in = (lo + hi) / 2
 
     if len(figs) == 1 and not keep:
-        return Layout(KEPT, alone[0].scale, (alone[0],), region, keep)
+        return BoardLayout(KEPT, alone[0].scale, (alone[0],), region, keep)
     as_one = place_in_region(every, region, margin_m).scale
     fit = _fit(every, room, wide, [top] if as_one >= top else [])
     if fit is not None:
@@ -249,9 +231,9 @@ def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
                 break
     if best is not None:
         scale, at = best
-        return Layout(RELAID, scale, tuple(_placed(f, scale, (_box(f)[0] + _box(f)[1]) / 2, c)
-                                           for f, (_, c) in zip(figs, at, strict=True)),
-                      region, keep)
+        return BoardLayout(RELAID, scale,
+                           tuple(_placed(f, scale, np.mean(strokes_box(f), axis=0), c)
+                                 for f, (_, c) in zip(figs, at, strict=True)), region, keep)
     drawable = 0
     for i in order:
         if _fit(figs[i], room, wide, [smallest]) is None:
@@ -267,8 +249,8 @@ def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
 
 def _one(mode: str, figs: list[list[NDArray[np.float64]]], fit: tuple[float, NDArray[np.float64]],
          centre_in: NDArray[np.float64], region: Region,
-         keep: tuple[tuple[float, float, float, float], ...]) -> Layout:
+         keep: tuple[tuple[float, float, float, float], ...]) -> BoardLayout:
     """The layout as one: every figure moved by the same scale and translation."""
     s, centre_out = fit
-    return Layout(mode, s, tuple(_placed(f, s, centre_in, centre_out) for f in figs), region,
-                  keep)
+    return BoardLayout(mode, s, tuple(_placed(f, s, centre_in, centre_out) for f in figs),
+                       region, keep)

@@ -13,13 +13,14 @@ with the same recogniser, a figure being strokes that lie together (`group_strok
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robotlib.common.errors import BadInput
+from robotlib.gesture.clean import strokes_box
 from robotlib.gesture.read import pen_down_strokes, read_gesture
 from robotlib.gesture.recognise import recognise_strokes
 from robotlib.gesture.records import Figure, FigureName, GestureReading
@@ -93,7 +94,7 @@ class Layout:
     def of(cls, strokes: Sequence[Sequence[NDArray[np.float64]]]) -> Layout:
         """Each figure's box centre and size (its larger side) from its strokes on a common
         plane."""
-        boxes = [_box(s) for s in strokes]
+        boxes = [strokes_box(s) for s in strokes]
         return cls(np.array([0.5 * (lo + hi) for lo, hi in boxes]).reshape(-1, 2),
                    np.array([float(np.max(hi - lo)) for lo, hi in boxes]))
 
@@ -109,13 +110,6 @@ class Layout:
                              "size": round(float(s / unit), 3)}
                             for c, s in zip(rel, self.sizes_m, strict=True)],
                 "box": [round(float(box[0]), 3), round(float(box[1]), 3)]}
-
-
-def _box(strokes: Sequence[NDArray[np.float64]]) -> tuple[NDArray[np.float64],
-                                                           NDArray[np.float64]]:
-    pts = np.concatenate([np.asarray(s, dtype=float).reshape(-1, 2) for s in strokes])
-    pts = pts[np.all(np.isfinite(pts), axis=1)]
-    return pts.min(axis=0), pts.max(axis=0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,7 +132,7 @@ class ProgramReading:
             return own
         out = []
         for strokes, centre in zip(own, self.layout.centres_m, strict=True):
-            lo, hi = _box(strokes)
+            lo, hi = strokes_box(strokes)
             shift = centre - 0.5 * (lo + hi)
             out.append(tuple(np.asarray(s, dtype=float) + shift for s in strokes))
         return tuple(out)
@@ -213,7 +207,7 @@ def read_program(path_m: ArrayLike, in_air: bool = False) -> ProgramReading:
 
 
 def _extent(reading: GestureReading) -> float:
-    lo, hi = _box((reading.path_uv_m,))
+    lo, hi = strokes_box((reading.path_uv_m,))
     return float(np.max(hi - lo))
 
 
@@ -227,17 +221,22 @@ def _program_of(readings: tuple[GestureReading, ...]) -> ProgramReading:
                           Layout.of(strokes))
 
 
+def _drawn(strokes: Sequence[ArrayLike]) -> Iterator[tuple[int, NDArray[np.float64]]]:
+    """The strokes that hold a line, each with its index: its finite points, (K, 2), K >= 2."""
+    for i, s in enumerate(strokes):
+        a = np.asarray(s, dtype=float)
+        a = a[np.all(np.isfinite(a), axis=1)] if a.ndim == 2 else a
+        if a.ndim == 2 and a.shape[1] == 2 and len(a) >= 2:
+            yield i, a
+
+
 def group_strokes(strokes: Sequence[ArrayLike]) -> list[list[NDArray[np.float64]]]:
     """Ink strokes in the order drawn, grouped into figures: a stroke joins the figure before
     it when their boxes come within `GROUP_GAP_FRACTION` of the larger one's diagonal."""
     groups: list[list[NDArray[np.float64]]] = []
-    for s in strokes:
-        a = np.asarray(s, dtype=float)
-        a = a[np.all(np.isfinite(a), axis=1)] if a.ndim == 2 else a
-        if a.ndim != 2 or a.shape[1] != 2 or len(a) < 2:
-            continue
+    for _, a in _drawn(strokes):
         if groups:
-            lo, hi = _box(groups[-1])
+            lo, hi = strokes_box(groups[-1])
             slo, shi = a.min(axis=0), a.max(axis=0)
             gap = np.maximum(np.maximum(slo - hi, lo - shi), 0.0)
             size = max(float(np.linalg.norm(hi - lo)), float(np.linalg.norm(shi - slo)))
@@ -278,11 +277,8 @@ def read_ink_program(strokes: Sequence[ArrayLike], drawn_in: Sequence[int] | Non
             raise BadInput(f"{len(drawn_in)} figure numbers for {len(strokes)} strokes")
         groups: list[list[NDArray[np.float64]]] = []
         last: int | None = None
-        for s, k in zip(strokes, drawn_in, strict=True):
-            a = np.asarray(s, dtype=float)
-            a = a[np.all(np.isfinite(a), axis=1)] if a.ndim == 2 else a
-            if a.ndim != 2 or a.shape[1] != 2 or len(a) < 2:
-                continue
+        for i, a in _drawn(strokes):
+            k = drawn_in[i]
             if groups and k == last:
                 groups[-1].append(a)
             else:

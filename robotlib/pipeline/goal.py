@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 from robotlib.arc_length import cumulative_arc_length
 from robotlib.backends.world import BoardPose
 from robotlib.common.errors import BadInput, RuntimeFailure
-from robotlib.gesture import GestureReading, Placement, Region, hand_path
-from robotlib.gesture.layout import Layout, plan_layout
+from robotlib.gesture import hand_path
+from robotlib.gesture.layout import BoardLayout, plan_layout
 from robotlib.gesture.program import ProgramReading, read_program
 from robotlib.pipeline.config import FIGURE, PATH
 from robotlib.pipeline.pen_plan import PenPlan, lift_height, plan_pen
@@ -82,27 +82,13 @@ ProgramStrokes = tuple[tuple[NDArray[np.float64], ...], ...]
 @dataclass(frozen=True, eq=False)
 class BoardStrokes:
     """The strokes to draw (as read: ``drawn_from`` "path" or "figure"), on the demonstrator's
-    drawing plane and placed in the comfortable region of the robot's board, figure by
+    drawing plane, and their layout in the comfortable region of the robot's board, figure by
     figure."""
 
     drawn_from: str  # PATH or FIGURE (the figure level falls back to the path for `other`)
     figure_strokes_uv_m: ProgramStrokes  # each figure's, laid out on the demonstrator's plane
-    region: Region
-    placements: tuple[Placement, ...]  # each figure's strokes on the robot's board
+    layout: BoardLayout  # each figure's placement on the robot's board
     board: BoardPose
-    layout: Layout | None = None  # the program's figures on the board
-
-    @property
-    def strokes_uv_m(self) -> tuple[NDArray[np.float64], ...]:
-        """Every figure's strokes in the order drawn."""
-        return tuple(s for f in self.figure_strokes_uv_m for s in f)
-
-    @property
-    def placement(self) -> Placement:
-        """Every figure's strokes on the robot's board, in the order drawn (one scale)."""
-        first = self.placements[0]
-        return Placement(tuple(s for p in self.placements for s in p.strokes), first.scale,
-                         first.centre_in_m, first.centre_out_m)
 
 
 def program_strokes(program: ProgramReading, figure: bool) -> tuple[ProgramStrokes, str]:
@@ -125,41 +111,28 @@ def board_strokes(arm: Arm, strokes: ProgramStrokes, board: BoardPose, drawn_fro
         raise RuntimeFailure(f"nothing can be drawn on this board: {exc}") from None
     margin = min(REGION_MARGIN_M, SMALL_REGION_MARGIN_SHARE * min(region.size_m))
     layout = plan_layout(strokes, region, board.keep_out_m, margin)
-    return BoardStrokes(drawn_from, strokes, region, layout.figures, board, layout)
+    return BoardStrokes(drawn_from, strokes, layout, board)
 
 
 @dataclass(frozen=True, eq=False)
 class GoalPlan:
-    """Steps 6-8 at the path and figure levels: the hand path read (``program``; ``reading``
-    its first figure, a single figure's reading), the strokes drawn (as read: ``drawn_from``
-    "path" or "figure"; and placed on the robot's board) and the pen's targets."""
+    """Steps 6-8 at the path and figure levels: the hand path read (``program``), the strokes
+    drawn (as read, and laid out on the robot's board: ``placed``) and the pen's targets."""
 
     hand_path_m: NDArray[np.float64]  # (N, 3), NaN outside the performed frames
     program: ProgramReading
-    drawn_from: str  # PATH or FIGURE (the figure level falls back to the path for `other`)
     placed: BoardStrokes
     pen: PenPlan
 
     @property
-    def reading(self) -> GestureReading:
-        return self.program.readings[0]
+    def drawn_from(self) -> str:
+        """PATH or FIGURE (the figure level falls back to the path for `other`)."""
+        return self.placed.drawn_from
 
     @property
-    def layout(self) -> Layout | None:
+    def layout(self) -> BoardLayout:
         """The program's figures on the board."""
         return self.placed.layout
-
-    @property
-    def strokes_uv_m(self) -> tuple[NDArray[np.float64], ...]:
-        return self.placed.strokes_uv_m
-
-    @property
-    def region(self) -> Region:
-        return self.placed.region
-
-    @property
-    def placement(self) -> Placement:
-        return self.placed.placement
 
     @property
     def board(self) -> BoardPose:
@@ -170,8 +143,8 @@ def plan_pen_of(arm: Arm, path_m: NDArray[np.float64], program: ProgramReading,
                 placed: BoardStrokes) -> GoalPlan:
     """The pen's plan for the placed strokes (`robotlib.pipeline.pen_plan`), with all that
     led to it."""
-    pen = plan_pen(arm, placed.board, placed.placement.strokes)
-    return GoalPlan(path_m, program, placed.drawn_from, placed, pen)
+    pen = plan_pen(arm, placed.board, placed.layout.strokes)
+    return GoalPlan(path_m, program, placed, pen)
 
 
 def target_demo_frames(plan: GoalPlan) -> NDArray[np.int64]:
@@ -182,8 +155,7 @@ def target_demo_frames(plan: GoalPlan) -> NDArray[np.int64]:
     (the first ones, the first's). This lines the robot's posture up with the demonstrator's
     (`reproduction`)."""
     pressed = np.flatnonzero(plan.pen.pressed)
-    figure_of_stroke = np.repeat(np.arange(len(plan.placed.placements)),
-                                 [len(p.strokes) for p in plan.placed.placements])
+    figure_of_stroke = np.array(plan.layout.figure_of_stroke)
     mapped = np.zeros(len(pressed), dtype=np.int64)
     for k, reading in enumerate(plan.program.readings):
         mine = figure_of_stroke[plan.pen.stroke[pressed]] == k

@@ -101,11 +101,11 @@ def strokes_drawn_in(rep: Reproduction, plan: GoalPlan, can_draw: bool) -> list[
     pressing runs), the figure of the program it was drawn in: the figure of the target the
     controller pursued when the stroke began (a pen-up target belongs to the figure it moves
     to). None without a drawing to tell."""
-    counts = [len(p.strokes) for p in plan.placed.placements]
-    figure_of_stroke = np.repeat(np.arange(len(counts)), counts)
+    figure_of_stroke = plan.layout.figure_of_stroke
+    last = len(plan.layout.figures) - 1
     stroke = plan.pen.stroke
-    figure = np.full(len(stroke), len(counts) - 1)
-    upcoming = len(counts) - 1
+    figure = np.full(len(stroke), last)
+    upcoming = last
     for i in range(len(stroke) - 1, -1, -1):  # a pen-up target: the figure it moves to
         if stroke[i] >= 0:
             upcoming = int(figure_of_stroke[stroke[i]])
@@ -194,8 +194,7 @@ def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: Imita
                                    np.minimum(arm.velocity_limits,
                                               np.radians(config.max_speed_deg_s))),
         board=rep.board, collisions=ex.collisions,
-        layout=None if rep.goal is None or rep.goal.layout is None
-        else rep.goal.layout.describe())
+        layout=None if rep.goal is None else rep.goal.layout.describe())
 
 
 def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawing,

@@ -194,7 +194,7 @@ def _largest_rectangle(ok: NDArray[np.bool_]) -> tuple[int, int, int, int]:
 def comfortable_region(robot: str, board: BoardPose, lift_m: float) -> Region:
     """The board's comfortable rectangle for the robot's pen, every cell reached both pressing
     and ``lift_m`` off the board (where a pen-up move passes), on a board of any tilt (its
-    keep-out regions are the layout's business, `robotlib.pipeline.layout`).
+    keep-out regions are the layout's business, `robotlib.gesture.layout`).
 
     It is the largest axis-aligned rectangle of board cells (a grid at ``GRID_STEP_M``) that the
     pen all reaches, ``LIMIT_MARGIN_DEG`` inside every joint limit, with the pen within
