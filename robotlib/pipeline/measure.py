@@ -15,7 +15,6 @@ from numpy.typing import NDArray
 from robotlib.backends.registry import BACKENDS
 from robotlib.backends.world import runs
 from robotlib.common.errors import BadInput
-from robotlib.gesture import pen_down_strokes
 from robotlib.pipeline import run_plots
 from robotlib.pipeline.board import pen_contact_points
 from robotlib.pipeline.config import JOINTS, ImitationConfig
@@ -53,11 +52,9 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     `reference_drawing`), both read as figures."""
     arm = load_robot(config.robot).arm("right")
     plan = rep.goal
-    if plan is None:
-        planned_m = pen_contact_points(arm, rep.targets.q)
-        pressing = None
-    else:
-        planned_m = pen_contact_points(arm, rep.targets.q)
+    planned_m = pen_contact_points(arm, rep.targets.q)
+    pressing = None
+    if plan is not None:
         planned_m[~plan.pen.pressed] = np.nan  # pen-up travel is not part of the drawing
         pressing = plan.pen.pressed[rep.execution.step_target]
     can_draw = BACKENDS[config.backend].can_draw
@@ -75,9 +72,8 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
                 watched.perception.sticks, watched.demo.performed,
                 watched.perception.segment_lengths), in_air=watched.demo.in_air)
     reading = None if program is None else program.readings[0]
-    perceived = None if program is None else (
-        joined(pen_down_strokes(program.readings[0])) if len(program.readings) == 1
-        else joined(tuple(s for f in program.strokes(False) for s in f)))
+    perceived = None if program is None else joined(  # a single figure's are its own
+        tuple(s for f in program.strokes(False) for s in f))
     ink = None if drawing.no_drawing_reason is not None else ink_program(
         drawing.robot_strokes or (drawing.robot_uv,),
         None if plan is None else strokes_drawn_in(rep, plan, can_draw))
