@@ -204,10 +204,9 @@ def approach_from(arm: Arm, board: BoardPose, start_q: ArrayLike, plan: PenPlan)
         n = max(1, int(np.ceil(np.max(np.abs(b - a)) / APPROACH_STEP_RAD)))
         return np.asarray(a + np.linspace(0.0, 1.0, n + 1)[1:, None] * (b - a))
 
+    # in steps of at most APPROACH_STEP_RAD, so the check sees every posture on the way
     to_off = np.concatenate([start[None], leg(start, q_far), leg(q_far, q_off)])
-    fine = np.concatenate([start[None]] + [leg(a, b) for a, b in zip(to_off[:-1], to_off[1:],
-                                                                      strict=True)])
-    if not _clear_of_board(arm, board, fine):
+    if not _clear_of_board(arm, board, to_off):
         raise RuntimeFailure("the arm cannot come to the board from its start posture without "
                              "touching the board on the way (choose another --arm-start)")
     q = np.concatenate([to_off, leg(q_off, plan.q[0])[:-1]])
