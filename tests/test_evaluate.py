@@ -579,3 +579,22 @@ def test_the_recognition_table_leaves_out_actions_no_cell_judged():
     both = summ.recognition_table(summ.summarise([r("a1", "line left", True), program]))
     assert "a1" in both and "circle*2" not in both
     assert summ.recognition_table(summ.summarise([program])) == ""
+
+
+def test_the_programs_table_names_each_group_by_what_sets_it_apart():
+    """Two boards' cells of the same program: a line each, named by its board (the dimension
+    that differs), with the read and the robot's counts of that board's cells only."""
+    def r(board, read_right, robot_equal):
+        return {"level": "figure", "perception": "perspective", "robot": "nao",
+                "inverse": "nets", "backend": "pybullet", "board": board, "status": "ok",
+                "tries": 1, "action": "circle*2", "demo": "circle*2",
+                "expected_program": "circle ccw*2", "composition": "program",
+                "correct_program": read_right, "robot_program_equal": robot_equal}
+    text = summ.program_table(summ.summarise([r("table", True, True), r("half", True, False),
+                                              r("half", False, False)]))
+    lines = text.splitlines()
+    assert len(lines) == 2
+    (table,) = [li for li in lines if li.startswith("table ")]
+    (half,) = [li for li in lines if li.startswith("half ")]
+    assert "read right 1/1" in table and "robot's program equal 1/1" in table
+    assert "read right 1/2" in half and "robot's program equal 0/1" in half

@@ -270,13 +270,24 @@ def programs(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any] | None:
     return out or None
 
 
+def shown_dimensions(summary: Mapping[str, Any]) -> list[str]:
+    """The dimensions that tell the summary's groups apart (level and perception when none
+    does), in `DIMENSIONS` order: what the terminal's tables name each group by."""
+    return [d for d in DIMENSIONS if len({g[d] for g in summary["groups"]}) > 1] or [
+        "level", "perception"]
+
+
 def program_table(summary: Mapping[str, Any]) -> str:
-    """Per group and composition kind: programs read right of the cells, and the robot's ink
-    read as the same program of those read right; empty when no cell expects a program."""
+    """Per group (named by `shown_dimensions`) and composition kind: programs read right of
+    the cells, and the robot's ink read as the same program of those read right; empty when
+    no cell expects a program."""
+    dims = shown_dimensions(summary)
+    names = [", ".join(str(g[d]) for d in dims) for g in summary["groups"]]
+    width = max(map(len, names), default=0)
     lines = []
-    for g in summary["groups"]:
+    for g, name in zip(summary["groups"], names, strict=True):
         for kind, c in (g.get("programs") or {}).items():
-            lines.append(f"{g['level']:7s} {g['perception']:12s} {kind:8s} read right "
+            lines.append(f"{name:{width}s}  {kind:8s} read right "
                          f"{c['read_right']}/{c['cells']} = {_pct(c['read_right'] / c['cells'])}"
                          f", robot's program equal {c['robot_equal']}/{c['read_right']} = "
                          f"{_pct(c['robot_equal'] / c['read_right'] if c['read_right'] else None)}")
@@ -358,8 +369,7 @@ def table(summary: Mapping[str, Any]) -> str:
     """The summary for the terminal: one line per group, every figure over all its cells
     (`RULE`: a failed or inkless cell is the worst shape error and not recognised)."""
     groups = summary["groups"]
-    dims = [d for d in DIMENSIONS if len({g[d] for g in groups}) > 1] or ["level",
-                                                                          "perception"]
+    dims = shown_dimensions(summary)
     head = [*dims, "cells", "ok", "failed", "no ink", "perception deg mean/med/p90",
             "reproduction deg mean/med/p90", "shape error med/p90", "recognised demo/robot"]
     lines = []
@@ -397,8 +407,7 @@ def recognition_table(summary: Mapping[str, Any]) -> str:
     """Accuracy per action of each group with labelled cells, both sides (empty if none), over
     every judged cell (`RULE`)."""
     groups = [g for g in summary["groups"] if any(g["recognition"][s] for s in SIDES)]
-    dims = [d for d in DIMENSIONS if len({g[d] for g in summary["groups"]}) > 1] or [
-        "level", "perception"]
+    dims = shown_dimensions(summary)
     lines = []
     for g in groups:
         judged = {a for rec in (g["recognition"][s] for s in SIDES) if rec
@@ -472,8 +481,7 @@ def subject_lines(g: Mapping[str, Any]) -> list[str]:
 
 def subject_table(summary: Mapping[str, Any]) -> str:
     """The per-subject table of each group whose cells name their subject (empty if none)."""
-    dims = [d for d in DIMENSIONS if len({g[d] for g in summary["groups"]}) > 1] or [
-        "level", "perception"]
+    dims = shown_dimensions(summary)
     lines = []
     for g in summary["groups"]:
         mine = subject_lines(g)
