@@ -326,3 +326,28 @@ def test_views_stack_top_aligned_side_by_side_and_left_aligned_one_above_the_oth
     assert tall.shape == (7, 3, 3) and tall.flags.c_contiguous
     assert (tall[:2] == 10).all() and (tall[2] == white).all()
     assert (tall[3:, 0] == 20).all() and (tall[3:, 1:] == white).all()  # padded to the right
+
+
+def test_the_drawing_names_the_program_the_ink_holds_and_reads_it_again_as_it_grows() -> None:
+    """Ink of two figures side by side (a circle, then a line to the right, the pen lifted
+    between) is read as a program of two; a third figure drawn later is in the next render."""
+    host = PluginHost.create(["drawing"])
+    t = [0]
+
+    def stroke(points: np.ndarray) -> None:
+        samples = [{"u_m": float(u), "v_m": float(v), "down": True} for u, v in points]
+        samples.append({"u_m": float("nan"), "v_m": float("nan"), "down": False})
+        t[0] += 10**8
+        host.dispatch(Message("/robot/pen", t[0], {"samples": samples}))
+
+    a = np.linspace(0.0, 2 * np.pi, 60)
+    stroke(np.column_stack([-0.06 + 0.02 * np.cos(a), 0.02 * np.sin(a)]))
+    stroke(np.column_stack([np.linspace(0.0, 0.04, 30), np.zeros(30)]))
+    first = host.render("drawing").text
+    (line,) = [li for li in first.splitlines() if li.startswith("robot's program:")]
+    assert line.count(",") == 1 and "circle" in line and "line" in line, line
+    assert host.render("drawing").text == first  # nothing new: the same reading
+    stroke(np.column_stack([np.full(30, 0.1), np.linspace(-0.02, 0.02, 30)]))
+    (line,) = [li for li in host.render("drawing").text.splitlines()
+               if li.startswith("robot's program:")]
+    assert line.count(",") == 2, line

@@ -50,6 +50,8 @@ class Drawing(Plugin):
         self.pen_up = True
         self.shoulder: list[list[float]] = []  # the demonstrator's true shoulder per frame
         self._demo_program: tuple[int, str] | None = None  # (points read, the program)
+        self._ink_program: tuple[int, InkProgram | None] | None = None  # (samples read, it)
+        self._ink_samples = 0  # pen-down samples in ink_strokes
         self.pen_seen = False  # the log has pen messages: the robot drew with a pen
 
     def consume(self, message: Message) -> None:
@@ -72,6 +74,7 @@ class Drawing(Plugin):
                     if self.pen_up:
                         self.ink_strokes.append([])
                     self.ink_strokes[-1].append([sample["u_m"], sample["v_m"]])
+                    self._ink_samples += 1
                 self.pen_up = not sample["down"]
             return
         if message.topic == topics.CONTROLLER_STATE:
@@ -118,11 +121,17 @@ class Drawing(Plugin):
         return self._demo_program[1]
 
     def ink_program(self) -> InkProgram | None:
-        """The ink read as a program, or None."""
-        try:
-            return read_ink_program([np.asarray(s, float) for s in self.ink_strokes])
-        except BadInput:
-            return None
+        """The ink read as a program, or None; read again only when the ink has grown (a
+        render reads it twice: the centres marked and the program's text)."""
+        n = self._ink_samples
+        if self._ink_program is None or self._ink_program[0] != n:
+            try:
+                ink: InkProgram | None = read_ink_program(
+                    [np.asarray(s, float) for s in self.ink_strokes])
+            except BadInput:
+                ink = None
+            self._ink_program = (n, ink)
+        return self._ink_program[1]
 
     def render(self) -> View:
         w, h = 360, 340
