@@ -193,8 +193,8 @@ def test_a_program_without_rests_between_is_one_piece():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("text", ["circle*3", "line-left,circle-cw", "triangle,cross,wave",
-                                  *[f"{f}*2" for f in FIGURES]])
+@pytest.mark.parametrize("text", ["circle*3", "cross*3", "line-left,circle-cw",
+                                  "triangle,cross,wave", *[f"{f}*2" for f in FIGURES]])
 def test_scripted_programs_are_read_back(text):
     program, _, path = true_path(text)
     reading = read_program(path)

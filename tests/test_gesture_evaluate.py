@@ -135,13 +135,14 @@ def test_plotting_does_not_touch_matplotlib_at_import():
 # What the method achieves on the 111 clips of s1 to s4 (15 fps, the world frame, the default),
 # per action: correct clips of the clips. These are regression floors (`python -m
 # robotlib.gesture.evaluate [--noise 2.5 --seed S]`; at 2.5 deg the lower of seeds 0 and 1);
-# without noise the misses are a1_s4_t3, a1_s4_t4 (a swipe with a return as long as it),
-# a3_s1_t3, a3_s3_t2, a11_s4_t1 and a11_s4_t3 (triangles read as crosses). The targets of 90%
-# per action are checked below.
+# without noise the misses are a3_s1_t3, a3_s3_t2, a11_s4_t1 and a11_s4_t3 (triangles read
+# as crosses); a1_s4_t3 and t4 read right since a stroke is searched at the depth of the part
+# found (`segment.PLANE_KINDS`), which at 2.5 deg with seed 1 reads a2_s2_t1 as a cross. The
+# targets of 90% per action are checked below.
 CLIPS = 111
 ACHIEVED = {
-    0.0: {"a1": 14, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 14},
-    2.5: {"a1": 12, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 12},
+    0.0: {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 14},
+    2.5: {"a1": 12, "a2": 15, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 12},
 }
 TARGET = 0.9
 
@@ -161,9 +162,8 @@ def test_all_clips_do_no_worse_than_measured(noise_deg, seed, capsys):
 
 @pytest.mark.slow
 @needs_utd
-@pytest.mark.xfail(reason="a1 and a11 at 14/16 on the four subjects (a1_s4_t3, a1_s4_t4: a swipe "
-                          "whose return is as long as it; a11_s4_t1, a11_s4_t3: triangles read "
-                          "as crosses)", strict=True)
+@pytest.mark.xfail(reason="a11 at 14/16 on the four subjects (a11_s4_t1, a11_s4_t3: triangles "
+                          "read as crosses)", strict=True)
 def test_all_clips_meet_the_targets():
     rates = {a: ok / n for a, (ok, n) in summarise(evaluate_clips(_clips())).items()}
     assert all(rates[a] >= TARGET for a in ("a1", "a2", "a8", "a9", "a10", "a11")), rates

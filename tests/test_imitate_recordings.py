@@ -167,16 +167,17 @@ def test_c3d_of_a_real_clip_gives_the_trc_metrics(tmp_path):
 
 @pytest.mark.skipif(not CLIPS, reason=f"UTD-MHAD clips not found at {UTD}")
 def test_a_swipe_in_the_world_frame_is_the_line_its_hand_drew(tmp_path):
-    """a1_s1_t3 (swipe left): in the body frame the torso's turn tilts it to down-left; in the
-    world frame the puppet's hand follows the recorded one, and the line is read as left. The
-    frame is recorded in the configuration, so a replay renders the same puppet."""
+    """a1_s1_t3 (swipe left): in the world frame the puppet's hand follows the recorded one,
+    and the line is read as left (in the body frame the torso's turn tilts it; read at the
+    depth of the part found it reads as a line too). The frame is recorded in the
+    configuration, so a replay renders the same puppet."""
     clip = str(UTD / "a1_s1_t3.trc")
     args = ("--perception", "oracle", "--inverse", "closed-form", "--backend", "kinematic")
     body = imitate(tmp_path, "body", "--motion", clip, *args, "--motion-frame", "body")
     world = imitate(tmp_path, "world", "--motion", clip, *args)  # the figure level's default
     assert body["config"]["motion_frame"] == "body"
     assert world["config"]["motion_frame"] == "world"
-    assert body["drawing"]["demo_figure"]["direction"] == "down-left"
+    assert body["drawing"]["demo_figure"]["kind"] == "line"
     assert world["drawing"]["demo_figure"]["kind"] == "line"
     assert world["drawing"]["demo_figure"]["direction"] == "left"
     assert world["drawing"]["robot_figure"]["direction"] == "left"

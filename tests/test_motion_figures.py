@@ -12,6 +12,7 @@ from robotlib.motion import FIGURES, ArmGeometry, Board, FigureSpec, make_figure
 from robotlib.motion.figures import (
     FIGURE_TRUTH,
     HANGING,
+    PEN_UP_M,
     REST_HOLD_S,
     REST_MOVE_S,
     figure_frames,
@@ -206,7 +207,9 @@ def test_parse_figure_spec():
 @pytest.mark.parametrize("robot", ["nao", "nao-v5"])
 @pytest.mark.parametrize("kind", FIGURES)
 def test_the_nao_can_make_every_default_figure(kind, robot):
-    """The board defaults leave every joint of both Naos at least 5° inside its limits."""
+    """The board defaults leave every joint of both Naos at least 5° inside its limits while
+    the pen is on the board, and 2° while a cross's pen is lifted between its strokes (the
+    lift bends the elbow further, `PEN_UP_M`)."""
     from robotlib.inverse.closed_form import ClosedFormInverse
     from robotlib.robots import load_robot
     from vision.stick_figure import direction_to_rq, stick_error_deg
@@ -218,7 +221,9 @@ def test_the_nao_can_make_every_default_figure(kind, robot):
     assert stick_error_deg(arm.stick(q), stick).max() < 1e-6
     lim = arm.limits
     margin = np.degrees(np.minimum(q - lim[:, 0], lim[:, 1] - q))
-    assert margin.min() > 5.0
+    on = np.all(np.isfinite(m.wrist_board_m), axis=1)
+    assert margin[on].min() > 5.0
+    assert margin.min() > 2.0
 
 
 def _signed_area(uv):
@@ -300,6 +305,28 @@ def test_from_rest_hangs_rises_draws_and_falls_back(kind):
     lim = arm.limits
     assert np.all(q >= lim[:, 0] - 1e-9) and np.all(q <= lim[:, 1] + 1e-9)
     assert np.max(angle_between_deg(m.upper[1:], m.upper[:-1])) < 15.0
+
+
+@pytest.mark.parametrize("text", [*FIGURES, "vline*2", "circle*3", "triangle,cross,wave"])
+def test_the_hand_never_passes_through_its_board(text):
+    """From rest to rest the wrist stays on the board's side of the body: it reaches the board
+    only where it draws, and a cross's pen is lifted off it between the strokes."""
+    from robotlib.motion.program import make_program, parse_program
+
+    m = make_program(parse_program(text, from_rest=True), 15.0)
+    geo, board = ArmGeometry(), Board()
+    _, wrist = m.joint_points(geo.upper_arm_m, geo.forearm_m)
+    on = np.all(np.isfinite(m.wrist_board_m), axis=1)
+    ahead = wrist[:, 0] - board.distance_m  # > 0: through the board
+    assert ahead.max() < 1e-9
+    assert ahead[~on].max() < -1e-4  # off the board, the hand is off it
+    drawn = np.flatnonzero(on)
+    lifted = ~on & (np.arange(len(on)) > drawn[0]) & (np.arange(len(on)) < drawn[-1])
+    if "," not in text and "*" not in text:  # between two figures the arm falls and rises
+        clearance = -ahead[lifted]
+        assert lifted.any() == (text == "cross")  # a cross's pen is lifted between strokes
+        if lifted.any():
+            assert 0.9 * PEN_UP_M < clearance.max() <= PEN_UP_M + 1e-9
 
 
 def test_figure_frames_of_a_recording_is_bad_input():

@@ -81,6 +81,11 @@ def read_gesture(path_m: ArrayLike, in_air: bool = False) -> GestureReading:
             drawing[k] = [np.interp(at - frames[0], row, points[:, c]) for c in range(_AXES)]
     step = np.linalg.norm(np.diff(drawing, axis=0), axis=1)
     weights = 0.5 * (np.concatenate([step, [0.0]]) + np.concatenate([[0.0], step])) + _TINY_M
+    if len(part.strokes) > 1:  # a cross's pen-up move is not drawn: the plane is its strokes'
+        drawn = np.zeros(len(drawing), dtype=bool)
+        for a, b in part.strokes:
+            drawn[max(a - part.first, 0):b - part.first + 1] = True
+        weights = np.where(drawn, weights, _TINY_M)
     best: GestureReading | None = None
     for plane in (fit_plane(drawing, weights), part.plane):
         uv = plane.project(drawing)

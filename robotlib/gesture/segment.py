@@ -48,6 +48,16 @@ REACH_SPEED_FACTOR = 3.0
 # leaves the tilt about its own line undefined (`plane.LINE_SPREAD_RATIO`): its search stays
 # frontal.
 PLANE_KINDS = ("circle", "triangle", "square", "cross")
+# The other kinds are searched in the frontal plane at the depth of the part found, a plane
+# that follows the part as the tolerance follows its size: the first pass's depth is the
+# path-length-weighted median over the front half of the hand's range, which a long reach
+# behind the board pulls back (a scripted figure's rise swings up behind it; subject s4's
+# swipes, a1_s4_t3 and t4, were read at a depth their swipe was not at). On a board the first
+# pass also tries the depth where the hand dwells (the median over the frames, not the
+# length) and keeps the one whose figure explains the path more cheaply: a hand draws on a
+# board more slowly than it reaches it (a scripted figure at 0.10 m/s, its rise at up to
+# 1 m/s). In the air people swipe as fast as they reach, and the dwelling depth read a swipe
+# of a1_s1_t3 as `other`: it is not tried there.
 # The size that sets the search's tolerance (`models.tolerances`) is that of the box of the
 # points' 5th to 95th percentiles on each axis: a tracking glitch, or the last frames of a
 # reach, do not count as the figure's size. A convention, not tuned on the clips: the tolerance
@@ -143,6 +153,13 @@ def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: Drawin
         return found[0] if found else None
     hyps = [h for h in (models.FITTERS[k](ctx) for k in kinds) if h is not None]
     return min(hyps, key=lambda h: h.cost_m) if hyps else None
+
+
+def _stroke_frames(h: Hypothesis) -> NDArray[np.intp]:
+    """The frames of a hypothesis's strokes, in order (a cross's two; every other figure's one
+    runs from its first frame to its last)."""
+    return np.concatenate([np.arange(s, e + 1) for s, e in h.strokes]) if h.strokes else \
+        np.arange(h.first, h.last + 1)
 
 
 def _to_frames(h: Hypothesis, index: NDArray[np.intp]) -> Hypothesis:
@@ -275,10 +292,19 @@ def search_drawing(path_m: ArrayLike, in_air: bool = False) -> tuple[DrawingPart
     seen: set[tuple[int, int]] = set()
     swing = swing_radius(points) if in_air else None
     h = _best(points, arc, plane, size, jitter, swing)
+    if not in_air:  # a board: also where the hand dwells, and the depth that explains more
+        dwell = frontal_plane([drawing_depth(points, np.ones(len(points))), 0.0, 0.0])
+        h_dwell = _best(points, arc, dwell, size, jitter, swing)
+        if h_dwell.cost_m < h.cost_m:
+            h, plane = h_dwell, dwell
     for _ in range(SEARCH_PASSES - 1):
         seen.add((h.first, h.last))
         if h.kind in PLANE_KINDS:  # the figure spans its own plane: search in it
-            plane = fit_plane(points[h.first:h.last + 1], weights[h.first:h.last + 1])
+            drawn = _stroke_frames(h)  # a cross's pen-up move is not drawn: it may leave it
+            plane = fit_plane(points[drawn], weights[drawn])
+        else:  # a stroke or a wave: the frontal plane at the depth of the part found
+            found = slice(h.first, h.last + 1)
+            plane = frontal_plane([drawing_depth(points[found], weights[found]), 0.0, 0.0])
         size = _extent(plane.project(points[h.first:h.last + 1]))
         h2 = _best(points, arc, plane, size, jitter, swing)
         if (h2.first, h2.last) in seen:

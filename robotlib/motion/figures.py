@@ -49,6 +49,23 @@ FIGURE_TRUTH: dict[str, tuple[str, str | None, int | None]] = {
 WAVE_SWEEPS = 4  # a wave goes across and back twice
 REST_HOLD_S = 0.5  # from rest: the arm hangs this long before and after the figure
 REST_MOVE_S = 1.2  # and takes this long to rise to the figure and to fall back
+# A hand comes onto its board square to it and leaves it the same way, as a pen does, and
+# never passes through it: the rise is a cubic Bezier curve from hanging to the figure's first
+# point whose last control point is PEN_LIFT_M behind that point, along the board's normal,
+# and the fall its mirror. A curve stays inside its control points' hull, and these are all
+# within the arm's reach and behind the board. (Swung straight to the board, each segment
+# along its great circle, the wrist went 1.5-5.3 cm through the board on every scripted figure
+# and row of figures, and a rise through the board in line with a vertical stroke read as
+# the stroke.) How far a hand comes square onto its board is a choice, not chosen on data.
+PEN_LIFT_M = 0.10
+# Between a cross's strokes the pen is lifted: the wrist leaves the board and comes back, as
+# far off it as PEN_UP_M halfway (a sine's arch over the move). Slid over the board instead,
+# the move lay in the plane of the strokes, as a Z drawn in one go does, and the first stroke,
+# the move and half the second made a triangle: a row of three 0.094 m crosses read as
+# triangles. Chosen on those programs (tests/test_figure_program.py): 2 cm reads them as
+# crosses; more bends the elbow too far where the move runs up the figure's left side, nearest
+# the shoulder (5 cm took the Nao V3.2's elbow roll to its stop; 2 cm leaves the V5 2.4 deg).
+PEN_UP_M = 0.02
 HANGING = (0.0, 0.0, -1.0)  # body frame: both segments straight down
 
 
@@ -356,20 +373,33 @@ def make_figure(
 
     With ``spec.from_rest`` the arm hangs for `REST_HOLD_S`, rises in `REST_MOVE_S` to the
     figure's first pose, draws, and falls back the same way; `figure_frames` gives the drawing's
-    frames. During a cross's pen-up move the wrist slides over the board to the second
-    stroke's start; it is marked off the board (NaN) since nothing is drawn.
+    frames. During a cross's pen-up move the wrist leaves the board (`PEN_UP_M`) and comes
+    back at the second stroke's start; it is marked off the board (NaN) since nothing is drawn.
     """
     fps = check_fps(fps)
     uv, on = _figure(spec, fps)
-    upper, lower = two_segment_ik(board.to_body(uv), geometry)
+    body = board.to_body(uv)
+    body[~on, 0] -= PEN_UP_M * _arch(on)  # the board's normal is the body's x
+    upper, lower = two_segment_ik(body, geometry)
     wrist = uv if on.all() else np.where(on[:, None], uv, np.nan)
     if spec.from_rest:
-        upper, lower, wrist = _from_rest(upper, lower, wrist, fps)
+        upper, lower, wrist = _from_rest(upper, lower, wrist, fps,
+                                         board.to_body(uv[[0, -1]]), geometry)
     times = np.arange(len(upper)) / fps
     source = f"figure:{spec.kind} size={spec.size_m:g}m centre={tuple(spec.centre_m)}"
     if spec.from_rest:
         source += " from rest"
     return ArmMotion(times, upper, lower, source, fps, wrist_board_m=wrist)
+
+
+def _arch(on: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """(frames off the board,) how high the pen is over each of them, as a fraction of its
+    highest: a sine's arch over each run of frames off the board."""
+    out: list[NDArray[np.float64]] = []
+    off = np.flatnonzero(~on)
+    for run in np.split(off, np.flatnonzero(np.diff(off) > 1) + 1) if off.size else []:
+        out.append(np.sin(np.pi * np.arange(1, len(run) + 1) / (len(run) + 1)))
+    return np.concatenate(out) if out else np.zeros(0)
 
 
 def rest_frames(fps: float) -> tuple[int, int]:
@@ -386,18 +416,37 @@ def eased_fractions(frames: int) -> NDArray[np.float64]:
 
 
 def _from_rest(upper: NDArray[np.float64], lower: NDArray[np.float64], uv: NDArray[np.float64],
-               fps: float) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Prepend a hang and a rise, append a fall and a hang: each segment turns along the great
-    circle between hanging and the figure's end poses, eased (`eased_fractions`)."""
+               fps: float, ends_m: NDArray[np.float64], geometry: ArmGeometry
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Prepend a hang and a rise, append a fall and a hang: the wrist moves from hanging onto
+    the figure's first point (``ends_m[0]``, body frame) and off its last (``ends_m[1]``)
+    along `_reach`, eased (`eased_fractions`)."""
     hold, move = rest_frames(fps)
     eased = eased_fractions(move)
-    down = np.asarray(HANGING)
-    rest = np.repeat(down[None], hold, axis=0)
-    parts_u = [rest, slerp(down, upper[0], eased), upper, slerp(upper[-1], down, eased), rest]
-    parts_l = [rest, slerp(down, lower[0], eased), lower, slerp(lower[-1], down, eased), rest]
+    hang = np.asarray(HANGING) * (geometry.upper_arm_m + geometry.forearm_m)
+    first, last = ends_m
+    up_u, up_l = two_segment_ik(_reach(hang, first, eased), geometry)
+    off_u, off_l = two_segment_ik(_reach(hang, last, eased)[::-1], geometry)
+    rest = np.repeat(np.asarray(HANGING)[None], hold, axis=0)
     off = np.full((hold + move, 2), np.nan)
-    return (np.concatenate(parts_u), np.concatenate(parts_l),
+    return (np.concatenate([rest, up_u, upper, off_u, rest]),
+            np.concatenate([rest, up_l, lower, off_l, rest]),
             np.concatenate([off, uv, off]))
+
+
+def _reach(hang_m: NDArray[np.float64], point_m: NDArray[np.float64],
+           fractions: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Wrist points (N, 3) at ``fractions`` of the way from the hanging wrist ``hang_m`` to
+    ``point_m`` on the board: a cubic Bezier curve that leaves along the arm's swing forward
+    (its first control point a third of the way round, at full reach) and arrives along the
+    board's normal (its last `PEN_LIFT_M` behind the point, see there)."""
+    reach = float(np.linalg.norm(hang_m))
+    behind = point_m - np.array([PEN_LIFT_M, 0.0, 0.0])  # the board's normal is the body's x
+    swing = reach * slerp(hang_m / reach, behind / np.linalg.norm(behind), np.array([1 / 3]))[0]
+    swing[0] = min(swing[0], behind[0])
+    t = fractions[:, None]
+    return np.asarray((1 - t) ** 3 * hang_m + 3 * (1 - t) ** 2 * t * swing
+                      + 3 * (1 - t) * t ** 2 * behind + t ** 3 * point_m)
 
 
 _SPEC_KEYS = {
