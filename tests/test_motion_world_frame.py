@@ -175,16 +175,18 @@ def test_the_configuration_takes_the_frame_of_a_recording(tmp_path):
 
 
 @needs_data
-def test_a_swipe_whose_torso_turns_reads_left_in_the_world_and_down_left_in_the_body():
+def test_a_swipe_whose_torso_turns_reads_left_in_the_world_and_drops_in_the_body():
     """a1_s1_t3 (swipe left): the torso yaws with the hand and the shoulder rises, so relative
-    to the shoulder, in the torso's frame, the level swipe drops by 24 deg."""
+    to the shoulder, in the torso's frame, the level swipe drops by over 20 deg (21 deg since a
+    stroke is searched at the depth of the part found, just inside the `left` sector; 25 deg
+    and `down-left` before)."""
     clip = UTD / "a1_s1_t3.trc"
     world = read_gesture(_hand(load_motion(clip, frame="world", segments_m=(L1, L2))),
                          in_air=True).figure
     body = read_gesture(_hand(load_motion(clip)), in_air=True).figure
     assert (world.kind, world.direction) == ("line", "left")
-    assert (body.kind, body.direction) == ("line", "down-left")
-    # the stroke's drop below the level, as drawn (to the left): 4 deg and 25 deg measured
+    assert body.kind == "line"
+    # the stroke's drop below the level, as drawn (to the left): 4 deg and 21 deg measured
     drop = [np.degrees(np.arctan2(-d[1], -d[0])) for d in
             (np.asarray(f.strokes[0])[-1] - np.asarray(f.strokes[0])[0] for f in (world, body))]
     assert abs(drop[0]) < 10 and drop[1] > 20
