@@ -19,7 +19,7 @@ from robotlib.common.errors import BadInput
 from robotlib.gesture.plane import fit_plane
 from robotlib.gesture.recognise import figure_of, recognise_path
 from robotlib.gesture.records import GestureReading
-from robotlib.gesture.segment import prepare_path, search_drawing
+from robotlib.gesture.segment import prepare_path, search_drawing, stroke_frames
 
 _AXES = 3  # a hand path's points are x, y, z (metres)
 _TINY_M = 1e-9  # every point of the drawing weighs in its plane's fit, a repeated one too
@@ -83,8 +83,8 @@ def read_gesture(path_m: ArrayLike, in_air: bool = False) -> GestureReading:
     weights = 0.5 * (np.concatenate([step, [0.0]]) + np.concatenate([[0.0], step])) + _TINY_M
     if len(part.strokes) > 1:  # a cross's pen-up move is not drawn: the plane is its strokes'
         drawn = np.zeros(len(drawing), dtype=bool)
-        for a, b in part.strokes:
-            drawn[max(a - part.first, 0):b - part.first + 1] = True
+        rows = stroke_frames(part.strokes, part.first, part.last) - part.first
+        drawn[rows[(rows >= 0) & (rows < len(drawing))]] = True
         weights = np.where(drawn, weights, _TINY_M)
     best: GestureReading | None = None
     for plane in (fit_plane(drawing, weights), part.plane):

@@ -5,7 +5,7 @@ A demonstration starts and ends with the arm hanging. `find_drawing` explains th
 first..last, one of the models of `models`, or `other`) and a **retreat** (a reach back to
 rest), and keeps the split and model of least description length (`models`, `reach`);
 `search_drawing` also gives the search's own figure. `prepare_path`, `where_drawn`,
-`drawing_depth` and `swing_radius` are the measures it uses.
+`stroke_frames`, `drawing_depth` and `swing_radius` are the measures it uses.
 """
 
 from __future__ import annotations
@@ -155,11 +155,12 @@ def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: Drawin
     return min(hyps, key=lambda h: h.cost_m) if hyps else None
 
 
-def _stroke_frames(h: Hypothesis) -> NDArray[np.intp]:
-    """The frames of a hypothesis's strokes, in order (a cross's two; every other figure's one
-    runs from its first frame to its last)."""
-    return np.concatenate([np.arange(s, e + 1) for s, e in h.strokes]) if h.strokes else \
-        np.arange(h.first, h.last + 1)
+def stroke_frames(strokes: tuple[tuple[int, int], ...], first: int, last: int
+                  ) -> NDArray[np.intp]:
+    """The frames of a figure's strokes (each (first, last)), in order: a cross's two, every
+    other figure's one; without strokes, ``first`` to ``last``."""
+    return np.concatenate([np.arange(s, e + 1) for s, e in strokes]) if strokes else \
+        np.arange(first, last + 1)
 
 
 def _to_frames(h: Hypothesis, index: NDArray[np.intp]) -> Hypothesis:
@@ -300,7 +301,8 @@ def search_drawing(path_m: ArrayLike, in_air: bool = False) -> tuple[DrawingPart
     for _ in range(SEARCH_PASSES - 1):
         seen.add((h.first, h.last))
         if h.kind in PLANE_KINDS:  # the figure spans its own plane: search in it
-            drawn = _stroke_frames(h)  # a cross's pen-up move is not drawn: it may leave it
+            drawn = stroke_frames(h.strokes, h.first, h.last)  # a cross's pen-up move is
+            # not drawn: it may leave the plane
             plane = fit_plane(points[drawn], weights[drawn])
         else:  # a stroke or a wave: the frontal plane at the depth of the part found
             found = slice(h.first, h.last + 1)

@@ -383,8 +383,7 @@ def make_figure(
     upper, lower = two_segment_ik(body, geometry)
     wrist = uv if on.all() else np.where(on[:, None], uv, np.nan)
     if spec.from_rest:
-        upper, lower, wrist = _from_rest(upper, lower, wrist, fps,
-                                         board.to_body(uv[[0, -1]]), geometry)
+        upper, lower, wrist = _from_rest(upper, lower, wrist, fps, body[[0, -1]], geometry)
     times = np.arange(len(upper)) / fps
     source = f"figure:{spec.kind} size={spec.size_m:g}m centre={tuple(spec.centre_m)}"
     if spec.from_rest:
