@@ -207,6 +207,8 @@ class Drawing:
     robot_program_text: str | None = None
     robot_layout: dict[str, object] | None = None
     true_program: list[dict[str, object]] | None = None
+    # for each of `robot_strokes`, the program's figure it was drawn in (None: no program)
+    robot_stroke_figures: tuple[int, ...] | None = None
 
     @property
     def demo_class(self) -> str | None:

@@ -24,6 +24,7 @@ from robotlib.pipeline import messages
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import demonstration
 from robotlib.pipeline.execute import OpenBackend
+from robotlib.pipeline.ink_file import INK_FILE
 from robotlib.pipeline.inverse import INVERSE_MODELS, InverseModel
 from robotlib.pipeline.measure import draw, measure, write_results
 from robotlib.pipeline.reproduce import reproduce
@@ -34,7 +35,8 @@ from robotlib.robots import load_robot
 from vision.colour_table import ColourTable
 
 #: The files `imitate` writes to its folder (a previous run's refused without ``force``).
-IMITATE_OUTPUTS = ("metrics.json", "drawing.png", "joints.png", "scene.png", "perception.mcap")
+IMITATE_OUTPUTS = ("metrics.json", INK_FILE, "drawing.png", "joints.png", "scene.png",
+                   "perception.mcap")
 Report = Callable[[dict[str, Any]], None]
 ControlStep = Callable[[float, NDArray[np.float64]], None]  # the time and the joints
 

@@ -32,6 +32,7 @@ from robotlib.pipeline.drawing import (
     true_program,
 )
 from robotlib.pipeline.goal import GoalPlan, perceived_hand_path, read_hand_path
+from robotlib.pipeline.ink_file import INK_FILE, write_ink
 from robotlib.pipeline.metrics import (
     FrameCounts,
     InverseErrors,
@@ -74,9 +75,9 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     reading = None if program is None else program.readings[0]
     perceived = None if program is None else joined(  # a single figure's are its own
         tuple(s for f in program.strokes(False) for s in f))
+    drawn_in = None if plan is None else strokes_drawn_in(rep, plan, can_draw)
     ink = None if drawing.no_drawing_reason is not None else ink_program(
-        drawing.robot_strokes or (drawing.robot_uv,),
-        None if plan is None else strokes_drawn_in(rep, plan, can_draw))
+        drawing.robot_strokes or (drawing.robot_uv,), drawn_in)
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
@@ -86,6 +87,9 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
                    robot_program=None if ink is None else ink.program.as_json(),
                    robot_program_text=None if ink is None else ink.program.text,
                    robot_layout=None if ink is None else ink.layout.as_dict(),
+                   robot_stroke_figures=(tuple(drawn_in) if drawn_in is not None
+                                         and len(drawn_in) == len(drawing.robot_strokes)
+                                         else None),
                    true_program=true_program(config),
                    perceived_shape_error=shape_error_or_none(demo_uv, perceived),
                    plan_shape_error=shape_error_or_none(planned, drawn_path(strokes, path)),
@@ -195,7 +199,8 @@ def measure(watched: Watched, rep: Reproduction, drawing: Drawing, config: Imita
 
 def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawing,
                   metrics: Metrics, config: ImitationConfig, backend: str) -> None:
-    """metrics.json, drawing.png, joints.png and (where the backend renders) scene.png."""
+    """metrics.json, ink.csv, drawing.png, joints.png and (where the backend renders)
+    scene.png."""
     title = (f"{config.name}: {config.perception} perception, {config.inverse} inverse, "
              f"{config.robot} on {backend}")
     pen_spec = load_robot(config.robot).description.pen
@@ -209,3 +214,4 @@ def write_results(out: Path, watched: Watched, rep: Reproduction, drawing: Drawi
                       rep.targets.q, rep.targets.frames, rep.closed_form.q, ex.measured,
                       rep.targets.frames[ex.step_target], title, config.camera_fps)
     metrics.write(out / "metrics.json")
+    write_ink(out / INK_FILE, drawing.robot_strokes, drawing.robot_stroke_figures)

@@ -22,13 +22,14 @@ from robotlib.pipeline import messages
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import demonstration
 from robotlib.pipeline.frame_step import observe_log
+from robotlib.pipeline.ink_file import INK_FILE
 from robotlib.pipeline.job import NO_HOOKS, Extra, Hooks, finish, load_inputs
 from robotlib.pipeline.steps import Progress
 from robotlib.pipeline.stick_figure_step import SOURCES
 from robotlib.pipeline.watch import Watched, watch, watch_log
 
 #: The files `replay` writes (its log is never among them, nor replaced).
-REPLAY_OUTPUTS = ("metrics.json", "drawing.png", "joints.png", "scene.png")
+REPLAY_OUTPUTS = ("metrics.json", INK_FILE, "drawing.png", "joints.png", "scene.png")
 
 
 def recorded_config(path: Path) -> ImitationConfig:
