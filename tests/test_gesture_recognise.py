@@ -7,6 +7,7 @@ import pytest
 
 from robotlib.common.errors import BadInput
 from robotlib.gesture.clean import clean_strokes, densify, ellipse_points
+from robotlib.gesture.layout import LEGIBLE_SIZE_M
 from robotlib.gesture.recognise import recognise_path, recognise_strokes
 from robotlib.gesture.records import EllipseFit
 from robotlib.motion.figures import FIGURES, FigureSpec, figure_path, figure_truth, figure_waypoints
@@ -224,3 +225,25 @@ def test_the_closing_corner_may_be_drawn_through_as_far_as_the_closure_allows():
     end = a + far * (a - c) / np.linalg.norm(a - c)
     assert polygon_cost(_polygon_context(_sides(start, b, c, end)), [0, 8, 16, 24],
                         False) is None
+
+
+PEN_WOBBLE_M = 0.001  # the Nao's ink lies a median 0.9 mm from its planned path
+
+
+@pytest.mark.parametrize("name", ["circle-cw", "circle-ccw", "square", "triangle", "cross",
+                                  "line-left", "wave"])
+def test_small_robot_ink_is_read_at_the_pens_precision(name):
+    """A robot's ink at the smallest size the layout draws its kind (`LEGIBLE_SIZE_M`), with the
+    pen's wobble about its path, is read as the figure."""
+    for clockwise in (False, True):
+        spec = FigureSpec(name, clockwise=clockwise)
+        strokes = figure_waypoints(spec)
+        scale = LEGIBLE_SIZE_M[figure_truth(spec)[0]] / np.ptp(np.concatenate(strokes),
+                                                                axis=0).max()
+        for seed in range(2):
+            rng = np.random.default_rng(seed)
+            knots = densify(tuple(scale * s for s in strokes), 0.005)
+            ink = densify(tuple(k + rng.normal(0.0, PEN_WOBBLE_M, k.shape) for k in knots),
+                          0.001)
+            f = recognise_strokes(ink)
+            assert (f.kind, f.direction, f.corners) == figure_truth(spec), seed

@@ -11,6 +11,7 @@ from robotlib.gesture import Region, place_in_region
 from robotlib.gesture.layout import (
     KEEP_OUT_CLEARANCE_M,
     KEPT,
+    LEGIBLE_SIZE_M,
     MIN_FIGURE_M,
     RELAID,
     SCALED,
@@ -83,16 +84,32 @@ def test_a_layout_too_wide_is_scaled_as_one_keeping_the_relative_positions():
 
 
 def test_a_layout_that_would_be_too_small_is_relaid_in_reading_order():
-    # five circles in a row: scaled as one each would be under MIN_FIGURE_M
+    # five circles in a row: scaled as one each would be smaller than a circle is legible
     program = [circle((0.4 * k, 0.0)) for k in range(5)]
-    layout = plan_layout(program, REGION, (), MARGIN_M)
+    layout = plan_layout(program, REGION, (), MARGIN_M, ["circle"] * 5)
     assert layout.mode == RELAID
     sizes = [np.ptp(np.concatenate(p.strokes), axis=0).max() for p in layout.figures]
-    assert min(sizes) >= MIN_FIGURE_M - 1e-9
+    assert min(sizes) >= LEGIBLE_SIZE_M["circle"] - 1e-9
     centres = [np.concatenate(p.strokes).mean(axis=0) for p in layout.figures]
     # reading order: along a row left to right, and a later row lower
     for a, b in zip(centres[:-1], centres[1:], strict=True):
         assert b[0] > a[0] + 1e-6 or b[1] < a[1] - 1e-6
+
+
+def test_each_figure_is_drawn_no_smaller_than_its_kind_is_legible():
+    # five crosses in a row: as one they are 2.1 cm, legible as crosses (2 cm), not as figures
+    # of an unknown kind (the largest legible size, 2.75 cm)
+    program = [cross((0.28 * k, 0.0)) for k in range(5)]
+    crosses = plan_layout(program, REGION, (), MARGIN_M, ["cross"] * 5)
+    unknown = plan_layout(program, REGION, (), MARGIN_M)
+    assert (crosses.mode, unknown.mode) == (SCALED, RELAID)
+    largest = max(LEGIBLE_SIZE_M.values())
+    for layout, least in ((crosses, LEGIBLE_SIZE_M["cross"]), (unknown, largest)):
+        sizes = [np.ptp(np.concatenate(p.strokes), axis=0).max() for p in layout.figures]
+        assert min(sizes) >= least - 1e-9
+    assert min(LEGIBLE_SIZE_M.values()) >= MIN_FIGURE_M
+    with pytest.raises(BadInput, match="2 kinds for 5 figures"):
+        plan_layout(program, REGION, (), MARGIN_M, ["cross"] * 2)
 
 
 def test_reading_order_is_left_to_right_then_top_to_bottom():
@@ -139,7 +156,9 @@ def test_no_pen_down_point_of_any_program_lies_in_a_keep_out():
         assert pts[:, 0].min() >= REGION.u0_m - 1e-9 and pts[:, 0].max() <= REGION.u1_m + 1e-9
         assert pts[:, 1].min() >= REGION.v0_m - 1e-9 and pts[:, 1].max() <= REGION.v1_m + 1e-9
         assert len(layout.figures) == len(program)
-    assert planned >= 30 and planned + failed == 40
+    # random walks of sizes up to ten times apart: half cannot be drawn with every figure
+    # legible (20 of the 40 are planned)
+    assert planned >= 15 and planned + failed == 40
 
 
 def test_a_program_that_cannot_be_drawn_says_what_could():

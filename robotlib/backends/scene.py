@@ -48,7 +48,8 @@ def board_names() -> tuple[str, ...]:
 
 
 #: The sides of a board a run accepts, metres: from the smallest figure the layout draws
-#: (robotlib.gesture.layout.MIN_FIGURE_M) to a metre, beyond any Nao's reach (0.2 m of arm).
+#: (about the largest of robotlib.gesture.layout.LEGIBLE_SIZE_M, 2.75 cm) to a metre, beyond
+#: any Nao's reach (0.2 m of arm).
 BOARD_SIDE_M = (0.03, 1.0)
 #: Where a board's centre may stand, metres in V: ahead of the torso, up to a metre, and
 #: between the floor of the scene (1 m below the torso) and a metre above it.

@@ -21,19 +21,35 @@ from numpy.typing import ArrayLike, NDArray
 
 from robotlib.common.errors import BadInput, RuntimeFailure
 from robotlib.gesture.clean import densify, strokes_box
+from robotlib.gesture.models import PEN_PRECISION_M
 from robotlib.gesture.retarget import Placement, Region, place_in_region
 
 KEPT, SCALED, RELAID = "kept", "scaled", "relaid"
 LAYOUT_MODES = (KEPT, SCALED, RELAID)
-#: The smallest figure the robot draws, its larger side (m): a quarter of the default board's
-#: 14 x 8 cm comfortable region's width, where a 3 cm circle still spans 15 of the pen plan's
-#: 2 mm trace steps per quarter turn (`robotlib.pipeline.pen_plan.TRACE_STEP_M`); assumed, not
-#: measured against the recogniser.
-MIN_FIGURE_M = 0.03
-#: How far the pen's line stays from a keep-out region (m): half the ballpoint's 1.5 mm line
-#: (`robotlib.backends.ink.LINE_WIDTH_M`), the pen IK's 1 mm reach tolerance and a few mm of
-#: the spring-loaded tip's slip along the board (assumed).
-KEEP_OUT_CLEARANCE_M = 0.005
+#: The smallest figure the robot draws, its larger side (m): ten of the pen plan's 2 mm trace
+#: steps (`robotlib.pipeline.pen_plan.TRACE_STEP_M`) across it. Assumed.
+MIN_FIGURE_M = 0.02
+#: The smallest figure of each kind whose ink is still read as that figure (its larger side,
+#: m; never below `MIN_FIGURE_M`): `python tools/legible_sizes.py --seeds 4`, the scripted
+#: figures both ways round inked with a 1 mm wobble about their path (the Nao's ink lies a
+#: median 0.9 mm, at most 2.7 mm, from its planned path: `square*2` on the default board) and
+#: read at the pen's precision (`robotlib.gesture.models.INK_TAU_FLOOR_M`, 5 mm), on a grid of
+#: 2.5 mm. Below it a circle is a triangle (its inscribed triangle is within a tolerance of it)
+#: and a square a circle. A figure read as ``other`` is drawn no smaller than the largest.
+LEGIBLE_SIZE_M: dict[str, float] = {"line": 0.0225, "circle": 0.025, "triangle": MIN_FIGURE_M,
+                                    "square": 0.0275, "cross": MIN_FIGURE_M,
+                                    "wave": MIN_FIGURE_M}
+
+
+def legible_size_m(kind: str | None) -> float:
+    """The smallest size a figure of ``kind`` is drawn at (`LEGIBLE_SIZE_M`; the largest of
+    them for ``other``, an unknown kind or None)."""
+    return LEGIBLE_SIZE_M.get(kind or "", max(LEGIBLE_SIZE_M.values()))
+
+
+#: How far the pen's line stays from a keep-out region (m): the pen's precision
+#: (`robotlib.gesture.models.PEN_PRECISION_M`).
+KEEP_OUT_CLEARANCE_M = PEN_PRECISION_M
 SAMPLE_STEP_M = 0.001  # the strokes are tested against the keep-outs every millimetre
 SHRINK = 0.95  # each smaller scale tried is this much of the last
 OFFSET_STEP_M = 0.005  # the positions tried for a figure's centre, on a grid this fine
@@ -169,7 +185,8 @@ def reading_order(figures: Sequence[Sequence[NDArray[np.float64]]]) -> list[int]
 
 
 def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
-                keep_out: Sequence[ArrayLike] = (), margin_m: float = 0.01) -> BoardLayout:
+                keep_out: Sequence[ArrayLike] = (), margin_m: float = 0.01,
+                kinds: Sequence[str | None] | None = None) -> BoardLayout:
     """The program's figures on the board (see the module doc).
 
     The robot draws a figure as large as the region holds it (`place_in_region`, less
@@ -178,11 +195,12 @@ def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
 
     - `KEPT`: the demonstrated layout at that scale fits in the region (shifted as little as
       the keep-outs ask);
-    - `SCALED`: the layout as one, at the largest smaller scale that fits, while its largest
-      figure is at least `MIN_FIGURE_M`;
+    - `SCALED`: the layout as one, at the largest smaller scale that fits, while every
+      figure is at least its legible size (`legible_size_m` of its kind in ``kinds``, the
+      figures' kinds in order; without them the largest legible size);
     - `RELAID`: the figures in reading order (`reading_order`), one per cell of a grid of the
       region (columns x rows, each cell's figure centred as near its centre as the keep-outs
-      allow), at the largest common scale any grid gives, down to `MIN_FIGURE_M`.
+      allow), at the largest common scale any grid gives, down to that same least scale.
 
     A figure never comes within `KEEP_OUT_CLEARANCE_M` of a keep-out rectangle (u0, v0, u1,
     v1, board metres). `RuntimeFailure` when none fits, saying how many figures, in reading
@@ -199,8 +217,13 @@ def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
         raise BadInput(f"layout: a margin of {margin_m} m leaves no room in {region}") from None
     alone = [place_in_region(f, region, margin_m) for f in figs]
     top = min(p.scale for p in alone)
-    largest = max(float(np.max(hi - lo)) for lo, hi in map(strokes_box, figs))
-    smallest = MIN_FIGURE_M / largest
+    if kinds is not None and len(kinds) != len(figs):
+        raise BadInput(f"layout: {len(kinds)} kinds for {len(figs)} figures")
+    least = [legible_size_m(None if kinds is None else kinds[i]) for i in range(len(figs))]
+    sizes = [float(np.max(hi - lo)) for lo, hi in map(strokes_box, figs)]
+    # the least common scale at which every figure is legible (a figure of no size, a dot,
+    # asks nothing)
+    smallest = max((m / z for m, z in zip(least, sizes, strict=True) if z > 0), default=0.0)
     every = [s for f in figs for s in f]
     lo, hi = strokes_box(every)
     centre_in = (lo + hi) / 2
@@ -242,9 +265,9 @@ def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
     raise RuntimeFailure(
         f"the program of {n} figure(s) cannot be drawn in the pen's comfortable region "
         f"{region.size_m[0] * 100:.1f} x {region.size_m[1] * 100:.1f} cm"
-        f"{' beside its keep-out regions' if keep else ''} with every figure at least "
-        f"{MIN_FIGURE_M * 100:.0f} cm: {drawable} of them, in reading order, would fit "
-        f"alone at that size")
+        f"{' beside its keep-out regions' if keep else ''} with every figure legible "
+        f"(at least {', '.join(f'{m * 100:.1f}' for m in least)} cm): {drawable} of them, "
+        f"in reading order, would fit alone at that scale")
 
 
 def _one(mode: str, figs: list[list[NDArray[np.float64]]], fit: tuple[float, NDArray[np.float64]],

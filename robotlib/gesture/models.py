@@ -38,6 +38,15 @@ from robotlib.gesture.records import (
 TAU_FLOOR_M = 0.01
 JITTER_SIGMAS = 3.0
 TAU_REL = 0.10
+# A robot's ink is no Kinect's skeleton: its line lies where the pen put it, and the pen puts
+# it within `PEN_PRECISION_M` of where it was meant: half the ballpoint's 1.5 mm line
+# (`robotlib.backends.ink.LINE_WIDTH_M`), the pen IK's 1 mm reach tolerance
+# (`robotlib.pipeline.pen_reach.REACH_TOLERANCE_M`) and a few mm of the spring-loaded tip's
+# slip along the board (assumed). Ink is read to that floor: at the human floor a circle
+# smaller than 4 cm lies within a centimetre of its inscribed triangle (half its radius), and
+# the robot's small circles were read as triangles, its squares as circles.
+PEN_PRECISION_M = 0.005
+INK_TAU_FLOOR_M = PEN_PRECISION_M
 # Out of the plane a figure drawn in the air wobbles more: the hand moves on a sphere about the
 # shoulder, whose sagitta over a figure as wide as the arm is long is about a fifth of it; and a
 # depth sensor (Kinect) is noisiest along its viewing axis, which is the demonstrator's depth:
@@ -235,9 +244,11 @@ def jitter_m(points: NDArray[np.float64]) -> float:
     return float(np.median(r) / (_SG5_NOISE * chi_median))
 
 
-def tolerances(size_m: float, jitter: float) -> tuple[float, float]:
-    """(in-plane, out-of-plane) tolerance for a figure of ``size_m`` on a path of ``jitter``."""
-    absolute = max(TAU_FLOOR_M, JITTER_SIGMAS * jitter)
+def tolerances(size_m: float, jitter: float, floor_m: float = TAU_FLOOR_M
+               ) -> tuple[float, float]:
+    """(in-plane, out-of-plane) tolerance for a figure of ``size_m`` on a path of ``jitter``,
+    never below ``floor_m`` (`TAU_FLOOR_M` for a hand in the air, `INK_TAU_FLOOR_M` for ink)."""
+    absolute = max(floor_m, JITTER_SIGMAS * jitter)
     return (max(absolute, TAU_REL * size_m),
             max(TAU_DEPTH_ABS_FACTOR * absolute, TAU_DEPTH_REL * size_m))
 

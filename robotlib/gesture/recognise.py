@@ -51,7 +51,8 @@ def figure_of(h: Hypothesis, segment: tuple[int, int], q: NDArray[np.float64]) -
 
 def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
                    air_strokes: bool = False, first_frame: int = 0,
-                   kinds: Sequence[str] | None = None) -> Figure:
+                   kinds: Sequence[str] | None = None,
+                   floor_m: float = models.TAU_FLOOR_M) -> Figure:
     """Recognise one continuous drawing (a hand path on its drawing plane).
 
     Parameters
@@ -64,6 +65,9 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
     first_frame : frame number of the first point, for the figure's ``segment``.
     kinds : the figure models to try (default all of `records.KINDS`); ``other`` is always the
         answer when none explains enough.
+    floor_m : the least tolerance a point is explained to (`models.tolerances`): a hand's
+        (`models.TAU_FLOOR_M`, the default) or a pen's (`models.INK_TAU_FLOOR_M`); no
+        drawing smaller than it is read.
 
     Returns
     -------
@@ -89,8 +93,8 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
     if len(q) < MIN_POINTS:
         raise BadInput(f"recognise: {len(q)} finite points, at least {MIN_POINTS} needed")
     size = _extent(q)
-    if size < models.TAU_FLOOR_M:
-        raise BadInput(f"recognise: the drawing is smaller than {models.TAU_FLOOR_M * 100:.0f} cm")
+    if size < floor_m:
+        raise BadInput(f"recognise: the drawing is smaller than {floor_m * 1000:.0f} mm")
     jitter = models.jitter_m(np.concatenate([q, d[:, None]], axis=1))
     if len(q) > MAX_POINTS:
         # equal steps of path length on the plane, the depth carried along (a corner may be
@@ -99,7 +103,7 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
         q, d = qd[:, :2], qd[:, 2]
     step2 = np.linalg.norm(np.diff(q, axis=0), axis=1)
     step = np.sqrt(step2**2 + np.diff(d) ** 2)
-    tau, tau_d = models.tolerances(size, jitter)
+    tau, tau_d = models.tolerances(size, jitter, floor_m)
     m = PathMeasure(q, d, step, tau, tau_d)
     tables = piece_tables(m, models.MAX_STROKE_TURN_RAD if air_strokes else 0.0,
                           models.param_price(tau))
@@ -114,7 +118,8 @@ def recognise_path(path_uv_m: ArrayLike, depth_m: ArrayLike | None = None, *,
 def recognise_strokes(strokes: Sequence[ArrayLike]) -> Figure:
     """Recognise a drawing made of pen-down strokes (a robot's ink), each (K_i, 2) board
     points in metres, in the order drawn. A cross drawn as two strokes is two strokes joined by
-    their pen-up move. The figure's ``segment`` indexes the points of the joined strokes.
+    their pen-up move. The figure's ``segment`` indexes the points of the joined strokes. Ink
+    is read to the pen's precision (`models.INK_TAU_FLOOR_M`), not a hand's.
 
     Raises
     ------
@@ -133,4 +138,4 @@ def recognise_strokes(strokes: Sequence[ArrayLike]) -> Figure:
     if len(joined) == 0:
         raise BadInput("recognise: the strokes hold no finite points")
     keep = np.concatenate([[True], np.linalg.norm(np.diff(joined, axis=0), axis=1) > _SAME_POINT_M])
-    return recognise_path(joined[keep])
+    return recognise_path(joined[keep], floor_m=models.INK_TAU_FLOOR_M)

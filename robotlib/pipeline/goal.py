@@ -11,6 +11,7 @@ keep their aspect, orientation and direction of travel in the board's comfortabl
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,10 +100,11 @@ def program_strokes(program: ProgramReading, figure: bool) -> tuple[ProgramStrok
     return program.strokes(figure), FIGURE if clean else PATH
 
 
-def board_strokes(arm: Arm, strokes: ProgramStrokes, board: BoardPose, drawn_from: str
-                  ) -> BoardStrokes:
+def board_strokes(arm: Arm, strokes: ProgramStrokes, board: BoardPose, drawn_from: str,
+                  kinds: Sequence[str] | None = None) -> BoardStrokes:
     """The program's strokes (each figure's, as `program_strokes` lays them out) placed on the
-    robot's board by `robotlib.gesture.layout.plan_layout`: in the board's comfortable region,
+    robot's board by `robotlib.gesture.layout.plan_layout`, each figure no smaller than its
+    kind (``kinds``, in order) is legible at: in the board's comfortable region,
     beside its keep-out regions, the demonstrated layout kept, scaled as one or re-laid (a
     RuntimeFailure when it cannot be drawn)."""
     try:
@@ -110,7 +112,7 @@ def board_strokes(arm: Arm, strokes: ProgramStrokes, board: BoardPose, drawn_fro
     except BadInput as exc:
         raise RuntimeFailure(f"nothing can be drawn on this board: {exc}") from None
     margin = min(REGION_MARGIN_M, SMALL_REGION_MARGIN_SHARE * min(region.size_m))
-    layout = plan_layout(strokes, region, board.keep_out_m, margin)
+    layout = plan_layout(strokes, region, board.keep_out_m, margin, kinds)
     return BoardStrokes(drawn_from, strokes, layout, board)
 
 

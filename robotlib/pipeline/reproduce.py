@@ -148,8 +148,10 @@ class Retarget:
         self.figure = figure
 
     def run(self, records: Records, context: Context) -> tuple[object, ...]:
-        strokes, drawn_from = program_strokes(records[ProgramReading], self.figure)
-        return (board_strokes(context.arm, strokes, context.config.robot_board, drawn_from),)
+        program = records[ProgramReading]
+        strokes, drawn_from = program_strokes(program, self.figure)
+        return (board_strokes(context.arm, strokes, context.config.robot_board, drawn_from,
+                              [r.figure.kind for r in program.readings]),)
 
 
 class PenPlanned:
