@@ -307,13 +307,15 @@ def test_from_rest_hangs_rises_draws_and_falls_back(kind):
     assert np.max(angle_between_deg(m.upper[1:], m.upper[:-1])) < 15.0
 
 
+@pytest.mark.parametrize("rest_between", [True, False])
 @pytest.mark.parametrize("text", [*FIGURES, "vline*2", "circle*3", "triangle,cross,wave"])
-def test_the_hand_never_passes_through_its_board(text):
+def test_the_hand_never_passes_through_its_board(text, rest_between):
     """From rest to rest the wrist stays on the board's side of the body: it reaches the board
-    only where it draws, and a cross's pen is lifted off it between the strokes."""
+    only where it draws, and a cross's pen is lifted off it between the strokes, as between
+    two figures drawn without a rest."""
     from robotlib.motion.program import make_program, parse_program
 
-    m = make_program(parse_program(text, from_rest=True), 15.0)
+    m = make_program(parse_program(text, from_rest=True, rest_between=rest_between), 15.0)
     geo, board = ArmGeometry(), Board()
     _, wrist = m.joint_points(geo.upper_arm_m, geo.forearm_m)
     on = np.all(np.isfinite(m.wrist_board_m), axis=1)
@@ -327,6 +329,8 @@ def test_the_hand_never_passes_through_its_board(text):
         assert lifted.any() == (text == "cross")  # a cross's pen is lifted between strokes
         if lifted.any():
             assert 0.9 * PEN_UP_M < clearance.max() <= PEN_UP_M + 1e-9
+    elif not rest_between:  # lifted between the figures, never falling to rest
+        assert 0.9 * PEN_UP_M < (-ahead[lifted]).max() <= PEN_UP_M + 1e-9
 
 
 def test_figure_frames_of_a_recording_is_bad_input():

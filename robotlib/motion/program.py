@@ -21,12 +21,16 @@ from numpy.typing import NDArray
 from robotlib.common.errors import BadInput
 from robotlib.motion.figures import (
     FIGURES,
+    PEN_UP_M,
+    ArmGeometry,
+    Board,
     FigureSpec,
     eased_fractions,
     figure_truth,
     make_figure,
     parse_figure_spec,
     rest_frames,
+    two_segment_ik,
 )
 from robotlib.motion.records import ArmMotion
 from robotlib.motion.registration import slerp
@@ -131,9 +135,10 @@ def make_program(program: FigureProgram, fps: float) -> ArmMotion:
     """The arm motion that draws the program's figures in order.
 
     Each figure is made from rest (`make_figure`); between two of them the arm falls to hang,
-    rests, and rises to the next (``rest_between``), or turns straight from one figure's last
-    pose to the next one's first in a rise's time. The first figure's rise and the last one's
-    fall are kept only when its specs are from rest. A single figure is `make_figure`'s.
+    rests, and rises to the next (``rest_between``), or moves from one figure's last point to
+    the next one's first in a rise's time, the pen lifted off the board as between a cross's
+    strokes (`lifted_move`). The first figure's rise and the last one's fall are kept only
+    when its specs are from rest. A single figure is `make_figure`'s.
     """
     specs = program.specs
     if len(specs) == 1:
@@ -149,10 +154,10 @@ def make_program(program: FigureProgram, fps: float) -> ArmMotion:
         lo = 0 if (k == 0 and specs[0].from_rest) or (k > 0 and program.rest_between) else ends
         hi = len(m.upper) if (k == len(parts) - 1 and specs[-1].from_rest) or (
             k < len(parts) - 1 and program.rest_between) else len(m.upper) - ends
-        if k > 0 and not program.rest_between:  # turn from the last figure to this one
-            s = eased_fractions(move)
-            ups.append(slerp(ups[-1][-1], m.upper[lo], s))
-            lows.append(slerp(lows[-1][-1], m.lower[lo], s))
+        if k > 0 and not program.rest_between:  # from the last figure to this one
+            up, low = lifted_move(wrists[-1][-1], wrist[lo], move)
+            ups.append(up)
+            lows.append(low)
             wrists.append(np.full((move, 2), np.nan))
         ups.append(m.upper[lo:hi])
         lows.append(m.lower[lo:hi])
@@ -161,6 +166,20 @@ def make_program(program: FigureProgram, fps: float) -> ArmMotion:
     source = "program:" + ",".join(specs_text(specs))
     return ArmMotion(np.arange(len(upper)) / fps, upper, lower, source, fps,
                      wrist_board_m=np.concatenate(wrists))
+
+
+def lifted_move(start_uv: NDArray[np.float64], end_uv: NDArray[np.float64], frames: int
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(upper, lower) segment directions over ``frames`` frames of the wrist's move from one
+    board point to another, eased (`eased_fractions`), the pen `PEN_UP_M` off the board halfway
+    (a sine's arch): the hand never passes through the board as turning the segments
+    straight from pose to pose would (the wrist swings on a sphere about the shoulder). The
+    board and the arm are the program's (`make_figure`'s defaults)."""
+    s = eased_fractions(frames)
+    a, b = Board().to_body(np.stack([start_uv, end_uv]))
+    path = a + s[:, None] * (b - a)
+    path[:, 0] -= PEN_UP_M * np.sin(np.pi * s)  # the board's normal is the body's x
+    return two_segment_ik(path, ArmGeometry())
 
 
 def specs_text(specs: Sequence[FigureSpec]) -> list[str]:
