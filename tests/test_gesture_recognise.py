@@ -224,3 +224,40 @@ def test_the_closing_corner_may_be_drawn_through_as_far_as_the_closure_allows():
     end = a + far * (a - c) / np.linalg.norm(a - c)
     assert polygon_cost(_polygon_context(_sides(start, b, c, end)), [0, 8, 16, 24],
                         False) is None
+
+
+@pytest.mark.parametrize("tail_fraction, kind", [(0.3, "triangle"), (0.36, "triangle"),
+                                                 (0.45, "cross"), (0.55, "cross")])
+def test_a_triangle_drawn_through_a_right_angled_closing_corner(tail_fraction, kind):
+    # Its first side starts, and its last ends, the same way beyond the corner a: at a right
+    # angle the two tails end further apart than either from a (sqrt(2) times). Closed while
+    # each tail is within the closure's fraction of the longest side of the corner, though the
+    # ends are further apart than that; beyond it, a cross whose strokes cross near their
+    # ends.
+    from robotlib.gesture.models import CLOSURE_FRACTION, polygon_cost
+
+    a, b, c = np.array([0.0, 0.1]), np.array([-0.4, -0.3]), np.array([0.4, -0.3])
+    longest = float(np.linalg.norm(c - b))
+    tail = tail_fraction * longest
+    start = a + tail * (a - b) / np.linalg.norm(a - b)
+    end = a + tail * (a - c) / np.linalg.norm(a - c)
+    assert np.linalg.norm(end - start) >= CLOSURE_FRACTION * longest  # the ends alone: open
+    path = _sides(start, b, c, end)
+    cost = polygon_cost(_polygon_context(path), [0, 8, 16, 24], False)
+    assert (cost is not None) == (tail_fraction < CLOSURE_FRACTION)
+    assert recognise_path(path).kind == kind
+
+
+def test_a_hook_at_a_corner_turns_the_way_the_path_came_into_it():
+    # The hand overshoots the triangle's corner b by 6 cm, curling up, and comes back along the
+    # base: a reversal within the tolerance (5 cm) of the line it came back on, whose sign the
+    # tolerance cannot tell. Read against the heading into the corner, the triangle turns
+    # counter-clockwise at its two corners between its ends (2/3 of a turn), not clockwise.
+    from robotlib.gesture.pieces import turning
+
+    a, b, c = np.array([0.0, 0.5]), np.array([-0.43, -0.25]), np.array([0.43, -0.25])
+    hook = b + np.array([-0.06, 0.012])
+    path = _sides(a, b, hook, c, a, per_side=6)
+    assert np.degrees(turning(path, 0.05)[-2]) == pytest.approx(240.0, abs=1.0)
+    plain = _sides(a, b, c, a, per_side=6)
+    assert np.degrees(turning(plain, 0.05)[-2]) == pytest.approx(240.0, abs=1.0)

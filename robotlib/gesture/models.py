@@ -59,7 +59,13 @@ CROSS_MIN_ANGLE_DEG = 30.0  # and not nearly parallel
 # Closed or open: a figure is closed when it ends nearer its start than this fraction of its
 # longest stroke or side. An X of two strokes crossing at their middles at 90° ends 0.7 stroke
 # lengths from its start; a triangle whose last side overshoots its first corner, about 0.3.
-# Polygons must be closed, crosses open.
+# A polygon drawn through the corner where it closes is closed too when both its ends lie
+# within this fraction of that corner: its first side started before the corner and its last
+# runs on past it, so its ends are two such tails apart (a triangle of s4 whose last side
+# crosses its first a third of the way down: its ends 27 cm apart, each 16-22 cm from the
+# corner, on sides of 60 cm; geometry, the same fraction as the tails `polygon_cost` allows).
+# An X crossing at its middles has tails of half a stroke: still open. Polygons must be
+# closed, crosses open.
 CLOSURE_FRACTION = 0.4
 # A polygon's corner turns by about a k-th of a turn (a square's by 90 degrees, a triangle's by
 # 120): a corner that turns by less than half of that is a side drawn bent (a triangle whose
@@ -325,7 +331,8 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     end that far from its start); each side not covered by its points, beyond one tolerance
     at each end (a rounded corner), costs its length. Returns (cost, corners (K, 2) in the
     order drawn) or None for a polygon that is not convex, has a corner that hardly turns
-    (`MIN_CORNER_TURN_FRACTION`), or a path that is not closed (`CLOSURE_FRACTION`).
+    (`MIN_CORNER_TURN_FRACTION`), or a path that is not closed (`CLOSURE_FRACTION`: its ends
+    near each other, or both near the closing corner, drawn through).
     """
     m, q = ctx.measure, ctx.measure.q
     w = np.concatenate([[0.0], m.step2]) + _TINY_M
@@ -342,7 +349,10 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
         corners.append(x)
     v = np.array(corners)
     sides = np.roll(v, -1, axis=0) - v
-    gap = float(np.linalg.norm(q[breaks[-1]] - q[breaks[0]]))
+    ends = q[[breaks[0], breaks[-1]]]
+    gap = float(np.linalg.norm(ends[1] - ends[0]))
+    if not merge_ends:  # or drawn through the closing corner: both ends near it
+        gap = min(gap, float(np.max(np.linalg.norm(ends - v[0], axis=1))))
     closing = CLOSURE_FRACTION * float(np.max(np.linalg.norm(sides, axis=1)))
     if gap >= closing:
         return None  # an open path is no polygon

@@ -294,17 +294,37 @@ def turning(q: NDArray[np.float64], min_step_m: float) -> NDArray[np.float64]:
     each point at least ``min_step_m`` from the last anchor gives a new heading (anchor -> point)
     and becomes the anchor; the turn from the previous heading is counted at that point. The
     path turns by about ``turning[b - 1] - turning[a]`` between points a and b.
+
+    A chord that turns back on the previous one and ends within ``min_step_m`` of its line (a
+    reversal, such as the hook where a hand overshoots a polygon's corner and comes back along
+    the next side) has a sign that the tolerance cannot tell: it is read instead against the
+    heading before the previous one, the way the path came into the corner.
+
+    >>> sq = np.array([[0, 0], [1, 0], [2, 0], [2, 1], [2, 2], [1, 2], [0, 2], [0, 1], [0, 0]])
+    >>> round(float(np.degrees(turning(sq.astype(float), 0.5)[-2])))  # three corners of four
+    270
+    >>> hook = np.array([[0, 2], [0, 1], [0, 0], [-0.5, 0.05], [0.5, 0.1], [1.5, 0.1]])
+    >>> round(float(np.degrees(turning(hook, 0.4)[-1])))  # down, then right: a left turn
+    90
     """
     out = np.zeros(len(q))
     anchor = q[0]
-    heading: float | None = None
+    headings: list[float] = []
     total = 0.0
     for k in range(1, len(q)):
         d = q[k] - anchor
         if float(np.hypot(d[0], d[1])) >= min_step_m:
             h = float(np.arctan2(d[1], d[0]))
-            if heading is not None:
-                total += float(np.angle(np.exp(1j * (h - heading))))
-            heading, anchor = h, q[k]
+            if headings:
+                turn = float(np.angle(np.exp(1j * (h - headings[-1]))))
+                back = np.array([np.cos(headings[-1]), np.sin(headings[-1])])
+                across = abs(float(back[0] * d[1] - back[1] * d[0]))
+                if len(headings) > 1 and float(back @ d) < 0 and across < min_step_m:
+                    before = headings[-2]  # the turn from the heading before, less the last
+                    turn = (float(np.angle(np.exp(1j * (h - before))))
+                            - float(np.angle(np.exp(1j * (headings[-1] - before)))))
+                total += turn
+            headings.append(h)
+            anchor = q[k]
         out[k] = total
     return out
