@@ -251,13 +251,17 @@ def test_a_triangle_drawn_through_a_right_angled_closing_corner(tail_fraction, k
 def test_a_hook_at_a_corner_turns_the_way_the_path_came_into_it():
     # The hand overshoots the triangle's corner b by 6 cm, curling up, and comes back along the
     # base: a reversal within the tolerance (5 cm) of the line it came back on, whose sign the
-    # tolerance cannot tell. Read against the heading into the corner, the triangle turns
-    # counter-clockwise at its two corners between its ends (2/3 of a turn), not clockwise.
+    # tolerance cannot tell. Read against the heading into the corner, as a polygon's corners
+    # are, the triangle turns counter-clockwise at its two corners between its ends (2/3 of a
+    # turn); read by its own sign, clockwise (-1/3).
     from robotlib.gesture.pieces import turning
 
     a, b, c = np.array([0.0, 0.5]), np.array([-0.43, -0.25]), np.array([0.43, -0.25])
     hook = b + np.array([-0.06, 0.012])
     path = _sides(a, b, hook, c, a, per_side=6)
-    assert np.degrees(turning(path, 0.05)[-2]) == pytest.approx(240.0, abs=1.0)
+    assert np.degrees(turning(path, 0.05, hooks=True)[-2]) == pytest.approx(240.0, abs=1.0)
+    assert np.degrees(turning(path, 0.05)[-2]) == pytest.approx(-120.0, abs=1.0)
     plain = _sides(a, b, c, a, per_side=6)
-    assert np.degrees(turning(plain, 0.05)[-2]) == pytest.approx(240.0, abs=1.0)
+    for hooks in (False, True):
+        assert np.degrees(turning(plain, 0.05, hooks)[-2]) == pytest.approx(240.0, abs=1.0)
+

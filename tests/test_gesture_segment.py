@@ -156,7 +156,7 @@ def _context(n, tau=0.05):
     from robotlib.gesture.pieces import PathMeasure
 
     measure = PathMeasure(np.zeros((n, 2)), np.zeros(n), np.full(n - 1, 0.01), tau, 2 * tau)
-    return Context(measure, None, np.zeros((n, n)), np.zeros(n))  # type: ignore[arg-type]
+    return Context(measure, None, np.zeros((n, n)), np.zeros(n), np.zeros(n))  # type: ignore[arg-type]
 
 
 def test_a_closed_figures_span_is_the_mean_over_splits_of_like_cost():

@@ -187,13 +187,16 @@ class Context:
     """What the models need: the path, its pieces and the price of what lies outside a..b.
 
     ``outside`` (N, N) is the cost of explaining everything but points a..b (inf where a..b is
-    not a candidate); ``turning`` (N,) the cumulative turning of the path (`pieces.turning`).
+    not a candidate); ``turning`` (N,) the cumulative turning of the path (`pieces.turning`),
+    ``corner_turning`` (N,) the same with a hook at a corner read the way the path came into it
+    (``hooks``), which the polygons count.
     """
 
     measure: PathMeasure
     tables: PieceTables
     outside: NDArray[np.float64]
     turning: NDArray[np.float64]
+    corner_turning: NDArray[np.float64]
 
     @property
     def arc_length(self) -> NDArray[np.float64]:
@@ -207,7 +210,8 @@ class Context:
 
 def make_context(measure: PathMeasure, tables: PieceTables, outside: NDArray[np.float64]
                  ) -> Context:
-    return Context(measure, tables, outside, turning(measure.q, measure.tau))
+    return Context(measure, tables, outside, turning(measure.q, measure.tau),
+                   turning(measure.q, measure.tau, hooks=True))
 
 
 def param_price(tau_m: float) -> float:
@@ -266,12 +270,14 @@ def _candidates(ctx: Context, min_steps: int) -> NDArray[np.bool_]:
     return np.asarray((b - a >= min_steps) & np.isfinite(ctx.outside))
 
 
-def _closed(ctx: Context, mask: NDArray[np.bool_], turns_range: tuple[float, float]
-            ) -> NDArray[np.bool_]:
-    """``mask`` where the path from a to b turns by ``turns_range`` turns (either way)."""
+def _closed(ctx: Context, mask: NDArray[np.bool_], turns_range: tuple[float, float],
+            corners: bool = False) -> NDArray[np.bool_]:
+    """``mask`` where the path from a to b turns by ``turns_range`` turns (either way); with
+    ``corners`` as a polygon's corners count it (`Context.corner_turning`)."""
     n = ctx.measure.n
     a, b = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    inner = ctx.turning[np.maximum(b - 1, 0)] - ctx.turning[a]
+    t = ctx.corner_turning if corners else ctx.turning
+    inner = t[np.maximum(b - 1, 0)] - t[a]
     turns = np.abs(inner) / (2 * np.pi)
     return mask & (b > a + 1) & (turns >= turns_range[0]) & (turns <= turns_range[1])
 
@@ -392,7 +398,7 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
 def fit_polygon(ctx: Context, corners: int) -> Hypothesis | None:
     """The cheapest closed convex polygon with ``corners`` corners (its span: `boundary_span`)."""
     kind = POLYGON_KINDS[corners]
-    mask = _closed(ctx, _candidates(ctx, corners), CLOSED_TURNS)
+    mask = _closed(ctx, _candidates(ctx, corners), CLOSED_TURNS, corners=True)
     found: list[Hypothesis] = []
     for pieces, merge in ((corners, False), (corners + 1, True)):
         chain, back = chain_costs(ctx.tables.line_cost, pieces)

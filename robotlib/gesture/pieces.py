@@ -285,7 +285,8 @@ def chain_breaks(back: list[NDArray[np.intp]], a: int, b: int) -> list[int]:
     return points[::-1]
 
 
-def turning(q: NDArray[np.float64], min_step_m: float) -> NDArray[np.float64]:
+def turning(q: NDArray[np.float64], min_step_m: float, hooks: bool = False
+            ) -> NDArray[np.float64]:
     """(N,) cumulative signed turning of the path's direction at its points (radians, > 0
     counter-clockwise): ``turning[k]`` sums the turns made at points 1..k.
 
@@ -295,17 +296,22 @@ def turning(q: NDArray[np.float64], min_step_m: float) -> NDArray[np.float64]:
     and becomes the anchor; the turn from the previous heading is counted at that point. The
     path turns by about ``turning[b - 1] - turning[a]`` between points a and b.
 
-    A chord that turns back on the previous one and ends within ``min_step_m`` of its line (a
-    reversal, such as the hook where a hand overshoots a polygon's corner and comes back along
-    the next side) has a sign that the tolerance cannot tell: it is read instead against the
-    heading before the previous one, the way the path came into the corner.
+    With ``hooks``, a chord that turns back on the previous one and ends within ``min_step_m``
+    of its line (a reversal, such as the hook where a hand overshoots a polygon's corner and
+    comes back along the next side) is read against the heading before the previous one, the
+    way the path came into the corner: its own sign is one the tolerance cannot tell. Without,
+    it keeps that sign: a wave's sweeps reverse along one line, and read against the sweep
+    before they would add up to turns (a hand waving traces flat loops) and pass for a closed
+    round figure; a circle has no corner to hook.
 
     >>> sq = np.array([[0, 0], [1, 0], [2, 0], [2, 1], [2, 2], [1, 2], [0, 2], [0, 1], [0, 0]])
     >>> round(float(np.degrees(turning(sq.astype(float), 0.5)[-2])))  # three corners of four
     270
     >>> hook = np.array([[0, 2], [0, 1], [0, 0], [-0.5, 0.05], [0.5, 0.1], [1.5, 0.1]])
-    >>> round(float(np.degrees(turning(hook, 0.4)[-1])))  # down, then right: a left turn
+    >>> round(float(np.degrees(turning(hook, 0.4, hooks=True)[-1])))  # down, then right: left
     90
+    >>> round(float(np.degrees(turning(hook, 0.4)[-1])))  # the reversal's own sign
+    -270
     """
     out = np.zeros(len(q))
     anchor = q[0]
@@ -319,7 +325,7 @@ def turning(q: NDArray[np.float64], min_step_m: float) -> NDArray[np.float64]:
                 turn = float(np.angle(np.exp(1j * (h - headings[-1]))))
                 back = np.array([np.cos(headings[-1]), np.sin(headings[-1])])
                 across = abs(float(back[0] * d[1] - back[1] * d[0]))
-                if len(headings) > 1 and float(back @ d) < 0 and across < min_step_m:
+                if hooks and len(headings) > 1 and float(back @ d) < 0 and across < min_step_m:
                     before = headings[-2]  # the turn from the heading before, less the last
                     turn = (float(np.angle(np.exp(1j * (h - before))))
                             - float(np.angle(np.exp(1j * (headings[-1] - before)))))
