@@ -138,8 +138,8 @@ def test_plotting_does_not_touch_matplotlib_at_import():
 # without noise the misses are a1_s4_t3, a1_s4_t4 (a swipe with a return as long as it),
 # a3_s1_t3, a3_s3_t2 and a11_s4_t1 (a triangle read as a cross; a11_s4_t3, whose hand
 # overshoots a corner and comes back, is a triangle since its hook turns the way the path came
-# into the corner: a11 14 -> 15 without noise, 12 -> 13 and 13 -> 14 at 2.5 deg with seeds 0
-# and 1). The targets of 90% per action are checked below.
+# into the corner: a11 14 -> 15 without noise, 12 -> 13 at 2.5 deg with seed 0, 14 as before
+# with seed 1). The targets of 90% per action are checked below.
 CLIPS = 111
 ACHIEVED = {
     0.0: {"a1": 14, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 15},
