@@ -135,15 +135,17 @@ def test_plotting_does_not_touch_matplotlib_at_import():
 # What the method achieves on the 111 clips of s1 to s4 (15 fps, the world frame, the default),
 # per action: correct clips of the clips. These are regression floors (`python -m
 # robotlib.gesture.evaluate [--noise 2.5 --seed S]`; at 2.5 deg the lower of seeds 0 and 1);
-# without noise the misses are a1_s4_t3, a1_s4_t4 (a swipe with a return as long as it),
-# a3_s1_t3, a3_s3_t2 and a11_s4_t1 (a triangle read as a cross; a11_s4_t3, whose hand
-# overshoots a corner and comes back, is a triangle since its hook turns the way the path came
-# into the corner: a11 14 -> 15 without noise, 12 -> 13 at 2.5 deg with seed 0, 14 as before
-# with seed 1). The targets of 90% per action are checked below.
+# without noise the misses are a3_s1_t3, a3_s3_t2 (waves) and a11_s4_t1 (a triangle read as a
+# cross). a11_s4_t3, whose hand overshoots a corner and comes back, is a triangle since its
+# hook turns the way the path came into the corner (a11 14 -> 15 without noise, 12 -> 13 at
+# 2.5 deg with seed 0, 14 as before with seed 1); a1_s4_t3 and a1_s4_t4, swipes whose return is
+# as long as them, are swipes left since a stroke may be retraced by a return lower than it
+# (a1 14 -> 16 without noise, 12 -> 14 and 13 -> 15 at 2.5 deg). The targets of 90% per action
+# are checked below.
 CLIPS = 111
 ACHIEVED = {
-    0.0: {"a1": 14, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 15},
-    2.5: {"a1": 12, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 13},
+    0.0: {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 15},
+    2.5: {"a1": 14, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 13},
 }
 TARGET = 0.9
 
@@ -163,8 +165,6 @@ def test_all_clips_do_no_worse_than_measured(noise_deg, seed, capsys):
 
 @pytest.mark.slow
 @needs_utd
-@pytest.mark.xfail(reason="a1 at 14/16 on the four subjects (a1_s4_t3, a1_s4_t4: a swipe whose "
-                          "return is as long as it)", strict=True)
 def test_all_clips_meet_the_targets():
     rates = {a: ok / n for a, (ok, n) in summarise(evaluate_clips(_clips())).items()}
     assert all(rates[a] >= TARGET for a in ("a1", "a2", "a8", "a9", "a10", "a11")), rates

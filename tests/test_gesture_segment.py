@@ -300,3 +300,46 @@ def test_triangles_of_a_turned_plane_and_a_bent_side_are_triangles(clip):
                          segments_m=(0.30, 0.27))
     figure = read_gesture(hand_path(motion.upper, motion.lower, (0.30, 0.27)), in_air=True).figure
     assert (figure.kind, figure.corners) == ("triangle", 3)
+
+
+def _swipe_and_return(first_el_deg, second_el_deg, radius_m=0.55):
+    """A right hand's path on the sphere of its swing about the shoulder: raised on its own
+    side, swept 65 deg to the left at ``first_el_deg`` of elevation, brought back as far at
+    ``second_el_deg``, let fall; 15 fps-like steps of 4-14 cm."""
+    def at(az, el):
+        az, el = np.radians(az), np.radians(el)
+        return radius_m * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az),
+                                    np.sin(el)])
+    keys = [(-5, -85, 3), (-30, -40, 1), (-5, first_el_deg, 1), (60, first_el_deg, 5),
+            (60, second_el_deg, 1), (-5, second_el_deg, 5), (-30, -40, 3), (-5, -85, 3),
+            (-5, -85, 2)]
+    points = [at(*keys[0][:2])]
+    for (az0, el0, _), (az1, el1, n) in zip(keys[:-1], keys[1:], strict=True):
+        points += [at(az0 + t * (az1 - az0), el0 + t * (el1 - el0))
+                   for t in np.linspace(0, 1, n + 1)[1:]]
+    return np.array(points)
+
+
+@pytest.mark.parametrize("first_el_deg, second_el_deg, direction",
+                         [(18, 10, "left"), (10, 18, "right")])
+def test_of_a_swipe_and_its_return_the_stroke_held_higher_is_the_figure(
+        first_el_deg, second_el_deg, direction):
+    # Two opposite strokes as long as each other: geometry alone cannot say which is the
+    # figure (both were read as one cross). The arm is raised to draw and no higher before or
+    # after: the lower stroke, 7-8 cm under the other, is the return (let down after the
+    # swipe) or the wind-up (raised to the swipe's start).
+    r = read_gesture(_swipe_and_return(first_el_deg, second_el_deg), in_air=True)
+    assert (r.figure.kind, r.figure.direction) == ("line", direction)
+    first_stroke = direction == "left"
+    assert (r.part.last <= 9) if first_stroke else (r.part.first >= 7)
+
+
+@needs_utd
+@pytest.mark.parametrize("clip", ["a1_s4_t3", "a1_s4_t4"])
+def test_swipes_whose_return_is_as_long_as_them(clip):
+    # s4 brings the hand back right at nearly the swipe's height, 4-8 cm lower, before letting
+    # it fall: a line right and `other` before a stroke could be retraced
+    motion = load_motion(UTD / f"{clip}.trc", fps=15.0, frame="world",
+                         segments_m=(0.30, 0.27))
+    figure = read_gesture(hand_path(motion.upper, motion.lower, (0.30, 0.27)), in_air=True).figure
+    assert (figure.kind, figure.direction) == ("line", "left")

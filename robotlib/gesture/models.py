@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from robotlib.gesture.ellipse import Ellipse, fit_ellipse
 from robotlib.gesture.pieces import PathMeasure, PieceTables, chain_breaks, chain_costs, turning
-from robotlib.gesture.reach import move_cost
+from robotlib.gesture.reach import REACH_PRICE, move_cost
 from robotlib.gesture.records import (
     LINE_DIRECTIONS,
     CrossFit,
@@ -197,6 +197,7 @@ class Context:
     outside: NDArray[np.float64]
     turning: NDArray[np.float64]
     corner_turning: NDArray[np.float64]
+    reaches: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     @property
     def arc_length(self) -> NDArray[np.float64]:
@@ -208,10 +209,11 @@ class Context:
         return param_price(self.measure.tau)
 
 
-def make_context(measure: PathMeasure, tables: PieceTables, outside: NDArray[np.float64]
+def make_context(measure: PathMeasure, tables: PieceTables, outside: NDArray[np.float64],
+                 reaches: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
                  ) -> Context:
     return Context(measure, tables, outside, turning(measure.q, measure.tau),
-                   turning(measure.q, measure.tau, hooks=True))
+                   turning(measure.q, measure.tau, hooks=True), reaches)
 
 
 def param_price(tau_m: float) -> float:
@@ -282,10 +284,68 @@ def _closed(ctx: Context, mask: NDArray[np.bool_], turns_range: tuple[float, flo
     return mask & (b > a + 1) & (turns >= turns_range[0]) & (turns <= turns_range[1])
 
 
+def retraced_outside(ctx: Context) -> NDArray[np.float64]:
+    """(N, N) ``outside`` for a stroke a..b whose approach may end in a wind-up and whose
+    retreat may begin with a return: a stretch that moves back along the stroke, within its
+    extent, no higher above its line than the tolerance (on the drawing plane; like the reach
+    it belongs to, it swings back on the sphere about the shoulder, out of the plane, as the
+    stroke's ends do).
+
+    The arm is raised to draw: before and after the stroke it is held no higher than for the
+    stroke itself, and a swipe's return sinks as the arm is let down, so only the distance
+    above the line is charged, not below it. A step's motion back along the stroke is
+    explained at the reach's price, the rest of it (sinking, moving on) costs its length; the
+    point where the retrace turns into the reach is one parameter. A stroke is retraced once, a
+    wind-up or a return: retraced on both sides it goes back and forth three times, a wave
+    (`WAVE_MIN_SWEEPS`); for the same reason a retrace goes back one way, moving the stroke's
+    way by at most a tolerance, and the stroke goes its own way, moving back by at most a
+    tolerance (else they hold sweeps of a wave). Where ``ctx.reaches`` is None (a whole
+    drawing), ``outside`` itself.
+    """
+    if ctx.reaches is None:
+        return ctx.outside
+    approach, retreat = ctx.reaches
+    m, t = ctx.measure, ctx.tables
+    d = t.end - t.start  # (N, N, 2)
+    length = np.linalg.norm(d, axis=-1)
+    u = d / np.maximum(length, _TINY_M)[..., None]
+    up = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+    up = np.where(up[..., 1:2] < 0, -up, up)  # the line's normal towards +v (up)
+    rel = m.q[None, None, :, :] - t.start[:, :, None, :]  # (N, N, K, 2)
+    along = np.clip(np.einsum("abkc,abc->abk", rel, u), 0.0, length[..., None])
+    above = np.einsum("abkc,abc->abk", rel, up)
+    ok = above <= m.tau
+    back = np.maximum(along[..., :-1] - along[..., 1:], 0.0)
+    explained = np.where(ok[..., :-1] & ok[..., 1:], np.minimum(back, m.step), 0.0)
+    step_cost = m.step - (1.0 - REACH_PRICE) * explained  # (N, N, K - 1)
+    cum = np.concatenate([np.zeros(step_cost.shape[:2] + (1,)), np.cumsum(step_cost, -1)], -1)
+    n = m.n
+    k = np.arange(n)
+    a_idx, b_idx = np.meshgrid(k, k, indexing="ij")
+    at_b = np.take_along_axis(cum, b_idx[..., None], -1)  # (N, N, 1)
+    at_a = np.take_along_axis(cum, a_idx[..., None], -1)
+    later = k[None, None, :] > b_idx[..., None]
+    fwd = np.maximum(along[..., 1:] - along[..., :-1], 0.0)  # motion the stroke's way
+    sweep = np.concatenate([np.zeros(fwd.shape[:2] + (1,)), np.cumsum(fwd, -1)], -1)
+    later &= sweep - np.take_along_axis(sweep, b_idx[..., None], -1) <= m.tau  # one way back
+    ret = np.where(later, cum - at_b + retreat[None, None, :], np.inf).min(-1) + ctx.price
+    earlier = ((k[None, None, :] < a_idx[..., None])
+               & (np.take_along_axis(sweep, a_idx[..., None], -1) - sweep <= m.tau))
+    wind = np.where(earlier, at_a - cum + approach[None, None, :], np.inf).min(-1) + ctx.price
+    best = np.minimum(wind + retreat[None, :], approach[:, None] + ret)  # one retrace, not two
+    backs = np.concatenate([np.zeros(back.shape[:2] + (1,)), np.cumsum(back, -1)], -1)
+    one_way = (np.take_along_axis(backs, b_idx[..., None], -1)
+               - np.take_along_axis(backs, a_idx[..., None], -1))[..., 0] <= m.tau
+    best = np.where(one_way, best, np.inf)  # a stroke that goes back on itself is no stroke
+    return np.where(np.isfinite(ctx.outside), np.minimum(ctx.outside, best), np.inf)
+
+
 def fit_line(ctx: Context) -> Hypothesis | None:
     """The cheapest single stroke (straight, or bowed no more than an arm's swing), with the
-    span of the candidate strokes near it (`boundary_span`)."""
+    span of the candidate strokes near it (`boundary_span`); its approach and retreat may
+    retrace it (`retraced_outside`)."""
     mask = _candidates(ctx, MIN_STEPS)
+    ctx = replace(ctx, outside=retraced_outside(ctx))
     total = np.where(mask, ctx.outside + ctx.tables.cost + LINE_PARAMS * ctx.price, np.inf)
     if not np.any(np.isfinite(total)):
         return None

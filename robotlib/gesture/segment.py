@@ -126,18 +126,19 @@ def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: Drawin
     tau, tau_d = models.tolerances(size_m, jitter)
     m = PathMeasure(q, plane.depth(points[index]), np.diff(arc[index]), tau, tau_d, swing_m)
     tables = piece_tables(m, models.MAX_STROKE_TURN_RAD, models.param_price(tau))
-    a, b = np.meshgrid(index, index, indexing="ij")
     sphere = sphere_arc_length(points)
-    outside = (reach_cost(points, arc, np.zeros_like(a), a, sphere_length_m=sphere)
-               + reach_cost(points, arc, b, np.full_like(b, n_all - 1), sphere_length_m=sphere))
+    approach = reach_cost(points, arc, np.zeros_like(index), index, sphere_length_m=sphere)
+    retreat = reach_cost(points, arc, index, np.full_like(index, n_all - 1),
+                         sphere_length_m=sphere)
     drawn = where_drawn(points)
     if drawn[0]:  # the path starts in the drawing: it has no approach
-        outside = np.where(a > 0, np.inf, outside)
+        approach = np.where(index > 0, np.inf, approach)
     if drawn[-1]:  # it ends in the drawing: no retreat
-        outside = np.where(b < n_all - 1, np.inf, outside)
+        retreat = np.where(index < n_all - 1, np.inf, retreat)
+    outside = approach[:, None] + retreat[None, :]
     if allowed is not None:
         outside = np.where(allowed, outside, np.inf)
-    ctx = models.make_context(m, tables, outside)
+    ctx = models.make_context(m, tables, outside, (approach, retreat))
     if kinds is None:
         found = models.all_hypotheses(ctx)
         return found[0] if found else None
@@ -220,7 +221,10 @@ def find_drawing(path_m: ArrayLike, in_air: bool = False) -> DrawingPart:
     - the figure lies in the drawing plane, and the path is measured there: in-plane residuals
       and distance from the plane (the hanging arm is far behind the plane);
     - a closed figure must close, so the loop rise-swipe-return is no triangle: its corner at
-      rest lies far behind the plane.
+      rest lies far behind the plane;
+    - a stroke's approach may end in a wind-up and its retreat begin with a return along it,
+      lower than the stroke or level with it, never above (`models.retraced_outside`): of a
+      swipe and a return as long as it, the one held higher is the swipe.
 
     A reach is a move between rest and the drawing, so a path that begins where the hand draws
     (in the front half of its forward range, `where_drawn`) has no approach, and one that ends
