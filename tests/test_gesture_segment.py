@@ -343,3 +343,14 @@ def test_swipes_whose_return_is_as_long_as_them(clip):
                          segments_m=(0.30, 0.27))
     figure = read_gesture(hand_path(motion.upper, motion.lower, (0.30, 0.27)), in_air=True).figure
     assert (figure.kind, figure.direction) == ("line", "left")
+
+
+@needs_utd
+def test_a_crosss_pen_up_move_is_no_stroke_retraced_by_the_strokes():
+    # At 7/8 of a frame's phase a8_s1_t2's move up between its strokes read as a line up whose
+    # wind-up and return were the strokes, while a retrace could hang anywhere beside a steep
+    # line; raised by its sag onto the line, a point beside it lands past its end
+    from robotlib.gesture.evaluate import evaluate_clips
+
+    row = evaluate_clips([UTD / "a8_s1_t2.trc"], phase=7 / 8)[0]
+    assert row.kind == "cross"

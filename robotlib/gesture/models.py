@@ -287,13 +287,14 @@ def _closed(ctx: Context, mask: NDArray[np.bool_], turns_range: tuple[float, flo
 def retraced_outside(ctx: Context) -> NDArray[np.float64]:
     """(N, N) ``outside`` for a stroke a..b whose approach may end in a wind-up and whose
     retreat may begin with a return: a stretch that moves back along the stroke, within its
-    extent, no higher above its line than the tolerance (on the drawing plane; like the reach
+    extent, no higher above its line than the tolerance, and below it only as far as it hangs
+    straight down from it (on the drawing plane; like the reach
     it belongs to, it swings back on the sphere about the shoulder, out of the plane, as the
     stroke's ends do).
 
     The arm is raised to draw: before and after the stroke it is held no higher than for the
     stroke itself, and a swipe's return sinks as the arm is let down, so only the distance
-    above the line is charged, not below it. A step's motion back along the stroke is
+    above the line is charged, not the sag below it. A step's motion back along the stroke is
     explained at the reach's price, the rest of it (sinking, moving on) costs its length; the
     point where the retrace turns into the reach is one parameter. A stroke is retraced once, a
     wind-up or a return: retraced on both sides it goes back and forth three times, a wave
@@ -312,9 +313,13 @@ def retraced_outside(ctx: Context) -> NDArray[np.float64]:
     up = np.stack([-u[..., 1], u[..., 0]], axis=-1)
     up = np.where(up[..., 1:2] < 0, -up, up)  # the line's normal towards +v (up)
     rel = m.q[None, None, :, :] - t.start[:, :, None, :]  # (N, N, K, 2)
-    along = np.clip(np.einsum("abkc,abc->abk", rel, u), 0.0, length[..., None])
     above = np.einsum("abkc,abc->abk", rel, up)
-    ok = above <= m.tau
+    # a point below the line is raised by its sag onto it, which moves it along a slanted line
+    # (and, on a steep one, past its ends: a steep stroke's return hangs below it nowhere)
+    lift = np.maximum(-above, 0.0) / np.maximum(up[..., 1:2], _TINY)
+    raw = np.einsum("abkc,abc->abk", rel, u) + lift * u[..., 1:2]
+    ok = (above <= m.tau) & (raw >= -m.tau) & (raw <= length[..., None] + m.tau)
+    along = np.clip(raw, 0.0, length[..., None])
     back = np.maximum(along[..., :-1] - along[..., 1:], 0.0)
     explained = np.where(ok[..., :-1] & ok[..., 1:], np.minimum(back, m.step), 0.0)
     step_cost = m.step - (1.0 - REACH_PRICE) * explained  # (N, N, K - 1)
