@@ -184,8 +184,8 @@ def test_all_clips_meet_the_targets_in_the_body_frame():
 # Readings right at 8 sampling phases of a frame, per action (of 8 phases x the action's clips),
 # in the world frame (the default): regression floors, measured (`python -m
 # robotlib.gesture.evaluate --phases 8`). a11_s2_t3, whose left side bends, reads as a square
-# at phases 4/8 and 5/8.
-ACHIEVED_OVER_PHASES = {"a1": 64, "a2": 64, "a3": 63, "a8": 56, "a9": 64, "a10": 64, "a11": 62}
+# at phase 4/8 (and at 5/8 until a hook at a corner turned the way the path came into it).
+ACHIEVED_OVER_PHASES = {"a1": 64, "a2": 64, "a3": 63, "a8": 56, "a9": 64, "a10": 64, "a11": 63}
 
 
 @pytest.mark.slow
@@ -201,9 +201,10 @@ def test_all_clips_over_sampling_phases_do_no_worse_than_measured(capsys):
 # The same in the body frame (`--motion-frame body`): measured with
 # `python -m robotlib.gesture.evaluate --phases 8 --motion-frame body`. The swing of a straight
 # stroke drawn in the air (`robotlib.gesture.pieces`) moved a1 49 -> 51, a2 63 -> 64, a3 61 ->
-# 62, a8 55 -> 54 and a11 57 -> 56.
-ACHIEVED_OVER_PHASES_BODY = {"a1": 51, "a2": 64, "a3": 62, "a8": 54, "a9": 64, "a10": 63,
-                             "a11": 56}
+# 62, a8 55 -> 54 and a11 57 -> 56; a hook at a corner read the way the path came into it, and
+# a stroke's wind-up or return, moved a1 51 -> 53, a8 54 -> 55 and a11 56 -> 62.
+ACHIEVED_OVER_PHASES_BODY = {"a1": 53, "a2": 64, "a3": 62, "a8": 55, "a9": 64, "a10": 63,
+                             "a11": 62}
 
 
 @pytest.mark.slow
