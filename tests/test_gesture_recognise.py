@@ -248,6 +248,28 @@ def test_a_triangle_drawn_through_a_right_angled_closing_corner(tail_fraction, k
     assert recognise_path(path).kind == kind
 
 
+def test_a_closing_corner_is_drawn_through_as_far_as_its_strokes_run_on():
+    # A cross drawn in one go (its pen-up move slid over the board) is a Z: its two strokes
+    # cross at their middles, and the first half of the first, the move and the second half of
+    # the second make a right-angled triangle closing on the crossing. Cut 2 steps of 8 before
+    # and after the crossing, the part's ends each lie within the closure's fraction of it, but
+    # the strokes run on straight to their ends, half a stroke past it: open. Drawn from the
+    # cut, the same triangle is closed by its tails.
+    from robotlib.gesture.models import CLOSURE_FRACTION, polygon_cost
+
+    tl, br, tr, bl = (np.array(c) for c in ([-0.07, 0.07], [0.07, -0.07], [0.07, 0.07],
+                                            [-0.07, -0.07]))
+    z = _sides(tl, br, tr, bl)  # the crossing at points 4 and 20
+    closing = CLOSURE_FRACTION * float(np.linalg.norm(tr - br))
+    cut = [2, 8, 16, 22]
+    assert np.linalg.norm(z[cut[-1]] - z[cut[0]]) >= closing  # the ends alone: open
+    assert max(np.linalg.norm(z[cut[0]]), np.linalg.norm(z[cut[-1]])) < closing
+    assert np.linalg.norm(tl) >= closing  # the strokes' ends: open
+    assert polygon_cost(_polygon_context(z), cut, False) is None
+    drawn = z[cut[0]:cut[-1] + 1]
+    assert polygon_cost(_polygon_context(drawn), [c - cut[0] for c in cut], False) is not None
+
+
 def test_a_hook_at_a_corner_turns_the_way_the_path_came_into_it():
     # The hand overshoots the triangle's corner b by 6 cm, curling up, and comes back along the
     # base: a reversal within the tolerance (5 cm) of the line it came back on, whose sign the

@@ -64,8 +64,11 @@ CROSS_MIN_ANGLE_DEG = 30.0  # and not nearly parallel
 # runs on past it, so its ends are two such tails apart (a triangle of s4 whose last side
 # crosses its first a third of the way down: its ends 27 cm apart, each 16-22 cm from the
 # corner, on sides of 60 cm; geometry, the same fraction as the tails `polygon_cost` allows).
-# An X crossing at its middles has tails of half a stroke: still open. Polygons must be
-# closed, crosses open.
+# A tail is measured to where its stroke ends, not to where the part is cut: a stroke that
+# runs on straight past the cut is drawn (`_tail`). An X crossing at its middles has tails of
+# half a stroke, its ends (0.7 of the move between them for a right-angled X): still open,
+# wherever the search cuts it (a scripted 0.2 m cross, cut 5 and 3 cm from its crossing, was a
+# right-angled triangle closing there). Polygons must be closed, crosses open.
 CLOSURE_FRACTION = 0.4
 # A polygon's corner turns by about a k-th of a turn (a square's by 90 degrees, a triangle's by
 # 120): a corner that turns by less than half of that is a side drawn bent (a triangle whose
@@ -420,10 +423,10 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
         corners.append(x)
     v = np.array(corners)
     sides = np.roll(v, -1, axis=0) - v
-    ends = q[[breaks[0], breaks[-1]]]
-    gap = float(np.linalg.norm(ends[1] - ends[0]))
-    if not merge_ends:  # or drawn through the closing corner: both ends near it
-        gap = min(gap, float(np.max(np.linalg.norm(ends - v[0], axis=1))))
+    gap = float(np.linalg.norm(q[breaks[-1]] - q[breaks[0]]))
+    if not merge_ends:  # or drawn through the closing corner: both drawn ends near it
+        tails = (_tail(m, breaks[0], -1, v[0], v[1]), _tail(m, breaks[-1], 1, v[0], v[-1]))
+        gap = min(gap, max(tails))
     closing = CLOSURE_FRACTION * float(np.max(np.linalg.norm(sides, axis=1)))
     if gap >= closing:
         return None  # an open path is no polygon
@@ -458,6 +461,31 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     rho = m.rho(resid, slice(first, last + 1))
     cost, _ = m.path_cost(rho, first)
     return cost + uncovered + max(travel - perimeter - 2 * m.tau * k, 0.0), v
+
+
+def _tail(m: PathMeasure, end: int, way: int, corner: NDArray[np.float64],
+          other: NDArray[np.float64]) -> float:
+    """How far from ``corner`` the side from ``other`` to it is drawn on past it: the end point
+    ``end``, and the points before it (``way`` -1) or after it (+1) as long as the side's line
+    explains each (`PathMeasure.rho` below 1, in the plane and within a tolerance of the line),
+    measured along the line beyond the corner.
+
+    A polygon's part is cut where its cost is least, and the path beyond the cut is the
+    reach's to explain; a stroke that runs on straight past the cut is still drawn, and still
+    the side's tail (an X's strokes run on to their ends, half a stroke past the crossing).
+    """
+    u = corner - other
+    u = u / max(float(np.linalg.norm(u)), _TINY_M)
+    tail = float(np.linalg.norm(m.q[end] - corner))
+    k = end + way
+    while 0 <= k < m.n:
+        rel = m.q[k] - corner
+        across = abs(float(rel[0] * u[1] - rel[1] * u[0]))
+        if m.rho(np.array([across]), np.array([k]))[0] >= 1.0:
+            break
+        tail = max(tail, float(rel @ u))
+        k += way
+    return tail
 
 
 def fit_polygon(ctx: Context, corners: int) -> Hypothesis | None:
