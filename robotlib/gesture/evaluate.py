@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -216,10 +216,20 @@ def recognise_scripted_paths(kinds: Sequence[str] = FIGURES) -> dict[str, Figure
 
 def summarise(rows: Sequence[ClipResult]) -> dict[str, tuple[int, int]]:
     """Per action: (clips recognised correctly, clips)."""
+    return _tally(rows, lambda r: r.action)
+
+
+def summarise_subjects(rows: Sequence[ClipResult]) -> dict[str, tuple[int, int]]:
+    """Per subject (``a9_s3_t2`` -> ``s3``): (clips recognised correctly, clips)."""
+    return _tally(rows, lambda r: r.clip.split("_")[1])
+
+
+def _tally(rows: Sequence[ClipResult], key: Callable[[ClipResult], str]
+           ) -> dict[str, tuple[int, int]]:
     out: dict[str, tuple[int, int]] = {}
     for r in rows:
-        ok, n = out.get(r.action, (0, 0))
-        out[r.action] = (ok + int(r.correct), n + 1)
+        ok, n = out.get(key(r), (0, 0))
+        out[key(r)] = (ok + int(r.correct), n + 1)
     return dict(sorted(out.items(), key=lambda kv: int(kv[0][1:])))
 
 
@@ -228,7 +238,8 @@ def _label(kind: str, direction: str | None) -> str:
 
 
 def format_clips(rows: Sequence[ClipResult]) -> str:
-    """A text table: one row per clip, then the rate per action."""
+    """A text table: one row per clip, then the rate per action, then per subject (with the
+    clips missed)."""
     lines = [f"{'clip':12s} {'expected':15s} {'recognised':20s} {'corners':>7s} "
              f"{'part':>9s} {'frames':>6s}  ok"]
     for r in rows:
@@ -238,6 +249,12 @@ def format_clips(rows: Sequence[ClipResult]) -> str:
     lines.append("")
     for action, (ok, n) in summarise(rows).items():
         lines.append(f"{action:4s} {UTD_ACTIONS[action][2]:42s} {ok}/{n} = {ok / n:.0%}")
+    lines.append("")
+    for subject, (ok, n) in summarise_subjects(rows).items():
+        missed = ", ".join(r.clip for r in rows if r.clip.split("_")[1] == subject
+                           and not r.correct)
+        lines.append(f"{subject:4s} {ok}/{n} = {ok / n:.0%}" + (f"  missed {missed}" if missed
+                                                                   else ""))
     return "\n".join(lines)
 
 
