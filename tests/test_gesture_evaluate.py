@@ -24,6 +24,7 @@ from robotlib.gesture.evaluate import (
     phase_sweep,
     recognise_scripted_paths,
     summarise,
+    summarise_subjects,
 )
 from robotlib.motion.figures import FIGURES, FigureSpec, figure_truth
 from vision.stick_figure import angle_between_deg
@@ -83,6 +84,8 @@ def test_a_few_clips_make_a_table_and_pictures(tmp_path):
     text = format_clips(rows)
     assert "a9_s2_t1" in text and "circle cw" in text and "3/3" not in text
     assert summarise(rows) == {"a2": (1, 1), "a9": (1, 1), "a11": (1, 1)}
+    assert summarise_subjects(rows) == {"s1": (1, 1), "s2": (2, 2)}
+    assert "s2   2/2 = 100%" in text
     for out in (plot_confusion(rows, tmp_path / "c.png"), plot_actions(rows, tmp_path / "a.png"),
                 plot_reading(rows[0].path_m, rows[0].reading, tmp_path / "r.png", "a9")):
         assert out.read_bytes()[:8] == PNG and out.stat().st_size > 5_000
@@ -137,15 +140,17 @@ def test_plotting_does_not_touch_matplotlib_at_import():
 # robotlib.gesture.evaluate [--noise 2.5 --seed S]`; at 2.5 deg the lower of seeds 0 and 1);
 # without noise the misses are a3_s1_t3, a3_s3_t2 (waves) and a11_s4_t1 (a triangle read as a
 # cross). a11_s4_t3, whose hand overshoots a corner and comes back, is a triangle since its
-# hook turns the way the path came into the corner (a11 14 -> 15 without noise, 12 -> 13 at
-# 2.5 deg with seed 0, 14 as before with seed 1); a1_s4_t3 and a1_s4_t4, swipes whose return is
-# as long as them, are swipes left since a stroke may be retraced by a return lower than it
-# (a1 14 -> 16 without noise, 12 -> 14 and 13 -> 15 at 2.5 deg). The targets of 90% per action
-# are checked below.
+# hook turns the way the path came into the corner and a polygon may close drawn through its
+# closing corner; a1_s4_t3 and a1_s4_t4, swipes whose return is as long as them, are swipes
+# left since a stroke is searched at the depth of the part found, and a stroke may be retraced
+# by a return lower than it. Measured with both: a1 16, a11 15 without noise; at 2.5 deg a1 13
+# and 15, a2 16 and 16, a9 15 and 16, a11 13 and 14 (seeds 0 and 1), the rest as below (the
+# searched depth alone: a1 12 and 13, a2 16 and 15, a11 12 and 13). The targets of 90% per
+# action are checked below.
 CLIPS = 111
 ACHIEVED = {
     0.0: {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 15},
-    2.5: {"a1": 14, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 13},
+    2.5: {"a1": 13, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 13},
 }
 TARGET = 0.9
 
