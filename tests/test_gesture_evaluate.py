@@ -207,9 +207,11 @@ def test_all_clips_over_sampling_phases_do_no_worse_than_measured(capsys):
 # `python -m robotlib.gesture.evaluate --phases 8 --motion-frame body`. The swing of a straight
 # stroke drawn in the air (`robotlib.gesture.pieces`) moved a1 49 -> 51, a2 63 -> 64, a3 61 ->
 # 62, a8 55 -> 54 and a11 57 -> 56; a hook at a corner read the way the path came into it, and
-# a stroke's wind-up or return, moved a1 51 -> 53, a8 54 -> 55 and a11 56 -> 62.
-ACHIEVED_OVER_PHASES_BODY = {"a1": 53, "a2": 64, "a3": 62, "a8": 55, "a9": 64, "a10": 63,
-                             "a11": 62}
+# a stroke's wind-up or return, moved a1 51 -> 53, a8 54 -> 55 and a11 56 -> 62; with a stroke
+# searched at the depth of the part found and a closing corner's tails measured to where its
+# strokes end as well, a1 57, a8 56, a11 63.
+ACHIEVED_OVER_PHASES_BODY = {"a1": 57, "a2": 64, "a3": 62, "a8": 56, "a9": 64, "a10": 63,
+                             "a11": 63}
 
 
 @pytest.mark.slow
