@@ -24,6 +24,7 @@ from robotlib.gesture.evaluate import (
     phase_sweep,
     recognise_scripted_paths,
     summarise,
+    summarise_subjects,
 )
 from robotlib.motion.figures import FIGURES, FigureSpec, figure_truth
 from vision.stick_figure import angle_between_deg
@@ -83,6 +84,8 @@ def test_a_few_clips_make_a_table_and_pictures(tmp_path):
     text = format_clips(rows)
     assert "a9_s2_t1" in text and "circle cw" in text and "3/3" not in text
     assert summarise(rows) == {"a2": (1, 1), "a9": (1, 1), "a11": (1, 1)}
+    assert summarise_subjects(rows) == {"s1": (1, 1), "s2": (2, 2)}
+    assert "s2   2/2 = 100%" in text
     for out in (plot_confusion(rows, tmp_path / "c.png"), plot_actions(rows, tmp_path / "a.png"),
                 plot_reading(rows[0].path_m, rows[0].reading, tmp_path / "r.png", "a9")):
         assert out.read_bytes()[:8] == PNG and out.stat().st_size > 5_000
@@ -135,14 +138,19 @@ def test_plotting_does_not_touch_matplotlib_at_import():
 # What the method achieves on the 111 clips of s1 to s4 (15 fps, the world frame, the default),
 # per action: correct clips of the clips. These are regression floors (`python -m
 # robotlib.gesture.evaluate [--noise 2.5 --seed S]`; at 2.5 deg the lower of seeds 0 and 1);
-# without noise the misses are a3_s1_t3, a3_s3_t2, a11_s4_t1 and a11_s4_t3 (triangles read
-# as crosses); a1_s4_t3 and t4 read right since a stroke is searched at the depth of the part
-# found (`segment.PLANE_KINDS`), which at 2.5 deg with seed 1 reads a2_s2_t1 as a cross. The
-# targets of 90% per action are checked below.
+# without noise the misses are a3_s1_t3, a3_s3_t2 (waves) and a11_s4_t1 (a triangle read as a
+# cross). a11_s4_t3, whose hand overshoots a corner and comes back, is a triangle since its
+# hook turns the way the path came into the corner and a polygon may close drawn through its
+# closing corner; a1_s4_t3 and a1_s4_t4, swipes whose return is as long as them, are swipes
+# left since a stroke is searched at the depth of the part found, and a stroke may be retraced
+# by a return lower than it. Measured with both: a1 16, a11 15 without noise; at 2.5 deg a1 13
+# and 15, a2 16 and 16, a9 15 and 16, a11 13 and 14 (seeds 0 and 1), the rest as below (the
+# searched depth alone: a1 12 and 13, a2 16 and 15, a11 12 and 13). The targets of 90% per
+# action are checked below.
 CLIPS = 111
 ACHIEVED = {
-    0.0: {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 14},
-    2.5: {"a1": 12, "a2": 15, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 12},
+    0.0: {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 15},
+    2.5: {"a1": 13, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 13},
 }
 TARGET = 0.9
 
@@ -162,8 +170,6 @@ def test_all_clips_do_no_worse_than_measured(noise_deg, seed, capsys):
 
 @pytest.mark.slow
 @needs_utd
-@pytest.mark.xfail(reason="a11 at 14/16 on the four subjects (a11_s4_t1, a11_s4_t3: triangles "
-                          "read as crosses)", strict=True)
 def test_all_clips_meet_the_targets():
     rates = {a: ok / n for a, (ok, n) in summarise(evaluate_clips(_clips())).items()}
     assert all(rates[a] >= TARGET for a in ("a1", "a2", "a8", "a9", "a10", "a11")), rates
@@ -183,8 +189,8 @@ def test_all_clips_meet_the_targets_in_the_body_frame():
 # Readings right at 8 sampling phases of a frame, per action (of 8 phases x the action's clips),
 # in the world frame (the default): regression floors, measured (`python -m
 # robotlib.gesture.evaluate --phases 8`). a11_s2_t3, whose left side bends, reads as a square
-# at phases 4/8 and 5/8.
-ACHIEVED_OVER_PHASES = {"a1": 64, "a2": 64, "a3": 63, "a8": 56, "a9": 64, "a10": 64, "a11": 62}
+# at phase 4/8 (and at 5/8 until a hook at a corner turned the way the path came into it).
+ACHIEVED_OVER_PHASES = {"a1": 64, "a2": 64, "a3": 63, "a8": 56, "a9": 64, "a10": 64, "a11": 63}
 
 
 @pytest.mark.slow
@@ -200,9 +206,12 @@ def test_all_clips_over_sampling_phases_do_no_worse_than_measured(capsys):
 # The same in the body frame (`--motion-frame body`): measured with
 # `python -m robotlib.gesture.evaluate --phases 8 --motion-frame body`. The swing of a straight
 # stroke drawn in the air (`robotlib.gesture.pieces`) moved a1 49 -> 51, a2 63 -> 64, a3 61 ->
-# 62, a8 55 -> 54 and a11 57 -> 56.
-ACHIEVED_OVER_PHASES_BODY = {"a1": 51, "a2": 64, "a3": 62, "a8": 54, "a9": 64, "a10": 63,
-                             "a11": 56}
+# 62, a8 55 -> 54 and a11 57 -> 56; a hook at a corner read the way the path came into it, and
+# a stroke's wind-up or return, moved a1 51 -> 53, a8 54 -> 55 and a11 56 -> 62; with a stroke
+# searched at the depth of the part found and a closing corner's tails measured to where its
+# strokes end as well, a1 57, a8 56, a11 63.
+ACHIEVED_OVER_PHASES_BODY = {"a1": 57, "a2": 64, "a3": 62, "a8": 56, "a9": 64, "a10": 63,
+                             "a11": 63}
 
 
 @pytest.mark.slow

@@ -247,3 +247,66 @@ def test_small_robot_ink_is_read_at_the_pens_precision(name):
                           0.001)
             f = recognise_strokes(ink)
             assert (f.kind, f.direction, f.corners) == figure_truth(spec), seed
+
+
+@pytest.mark.parametrize("tail_fraction, kind", [(0.3, "triangle"), (0.36, "triangle"),
+                                                 (0.45, "cross"), (0.55, "cross")])
+def test_a_triangle_drawn_through_a_right_angled_closing_corner(tail_fraction, kind):
+    # Its first side starts, and its last ends, the same way beyond the corner a: at a right
+    # angle the two tails end further apart than either from a (sqrt(2) times). Closed while
+    # each tail is within the closure's fraction of the longest side of the corner, though the
+    # ends are further apart than that; beyond it, a cross whose strokes cross near their
+    # ends.
+    from robotlib.gesture.models import CLOSURE_FRACTION, polygon_cost
+
+    a, b, c = np.array([0.0, 0.1]), np.array([-0.4, -0.3]), np.array([0.4, -0.3])
+    longest = float(np.linalg.norm(c - b))
+    tail = tail_fraction * longest
+    start = a + tail * (a - b) / np.linalg.norm(a - b)
+    end = a + tail * (a - c) / np.linalg.norm(a - c)
+    assert np.linalg.norm(end - start) >= CLOSURE_FRACTION * longest  # the ends alone: open
+    path = _sides(start, b, c, end)
+    cost = polygon_cost(_polygon_context(path), [0, 8, 16, 24], False)
+    assert (cost is not None) == (tail_fraction < CLOSURE_FRACTION)
+    assert recognise_path(path).kind == kind
+
+
+def test_a_closing_corner_is_drawn_through_as_far_as_its_strokes_run_on():
+    # A cross drawn in one go (its pen-up move slid over the board) is a Z: its two strokes
+    # cross at their middles, and the first half of the first, the move and the second half of
+    # the second make a right-angled triangle closing on the crossing. Cut 2 steps of 8 before
+    # and after the crossing, the part's ends each lie within the closure's fraction of it, but
+    # the strokes run on straight to their ends, half a stroke past it: open. Drawn from the
+    # cut, the same triangle is closed by its tails.
+    from robotlib.gesture.models import CLOSURE_FRACTION, polygon_cost
+
+    tl, br, tr, bl = (np.array(c) for c in ([-0.07, 0.07], [0.07, -0.07], [0.07, 0.07],
+                                            [-0.07, -0.07]))
+    z = _sides(tl, br, tr, bl)  # the crossing at points 4 and 20
+    closing = CLOSURE_FRACTION * float(np.linalg.norm(tr - br))
+    cut = [2, 8, 16, 22]
+    assert np.linalg.norm(z[cut[-1]] - z[cut[0]]) >= closing  # the ends alone: open
+    assert max(np.linalg.norm(z[cut[0]]), np.linalg.norm(z[cut[-1]])) < closing
+    assert np.linalg.norm(tl) >= closing  # the strokes' ends: open
+    assert polygon_cost(_polygon_context(z), cut, False) is None
+    drawn = z[cut[0]:cut[-1] + 1]
+    assert polygon_cost(_polygon_context(drawn), [c - cut[0] for c in cut], False) is not None
+
+
+def test_a_hook_at_a_corner_turns_the_way_the_path_came_into_it():
+    # The hand overshoots the triangle's corner b by 6 cm, curling up, and comes back along the
+    # base: a reversal within the tolerance (5 cm) of the line it came back on, whose sign the
+    # tolerance cannot tell. Read against the heading into the corner, as a polygon's corners
+    # are, the triangle turns counter-clockwise at its two corners between its ends (2/3 of a
+    # turn); read by its own sign, clockwise (-1/3).
+    from robotlib.gesture.pieces import turning
+
+    a, b, c = np.array([0.0, 0.5]), np.array([-0.43, -0.25]), np.array([0.43, -0.25])
+    hook = b + np.array([-0.06, 0.012])
+    path = _sides(a, b, hook, c, a, per_side=6)
+    assert np.degrees(turning(path, 0.05, hooks=True)[-2]) == pytest.approx(240.0, abs=1.0)
+    assert np.degrees(turning(path, 0.05)[-2]) == pytest.approx(-120.0, abs=1.0)
+    plain = _sides(a, b, c, a, per_side=6)
+    for hooks in (False, True):
+        assert np.degrees(turning(plain, 0.05, hooks)[-2]) == pytest.approx(240.0, abs=1.0)
+

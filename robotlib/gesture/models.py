@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from robotlib.gesture.ellipse import Ellipse, fit_ellipse
 from robotlib.gesture.pieces import PathMeasure, PieceTables, chain_breaks, chain_costs, turning
-from robotlib.gesture.reach import move_cost
+from robotlib.gesture.reach import REACH_PRICE, move_cost
 from robotlib.gesture.records import (
     LINE_DIRECTIONS,
     CrossFit,
@@ -68,7 +68,16 @@ CROSS_MIN_ANGLE_DEG = 30.0  # and not nearly parallel
 # Closed or open: a figure is closed when it ends nearer its start than this fraction of its
 # longest stroke or side. An X of two strokes crossing at their middles at 90° ends 0.7 stroke
 # lengths from its start; a triangle whose last side overshoots its first corner, about 0.3.
-# Polygons must be closed, crosses open.
+# A polygon drawn through the corner where it closes is closed too when both its ends lie
+# within this fraction of that corner: its first side started before the corner and its last
+# runs on past it, so its ends are two such tails apart (a triangle of s4 whose last side
+# crosses its first a third of the way down: its ends 27 cm apart, each 16-22 cm from the
+# corner, on sides of 60 cm; geometry, the same fraction as the tails `polygon_cost` allows).
+# A tail is measured to where its stroke ends, not to where the part is cut: a stroke that
+# runs on straight past the cut is drawn (`_tail`). An X crossing at its middles has tails of
+# half a stroke, its ends (0.7 of the move between them for a right-angled X): still open,
+# wherever the search cuts it (a scripted 0.2 m cross, cut 5 and 3 cm from its crossing, was a
+# right-angled triangle closing there). Polygons must be closed, crosses open.
 CLOSURE_FRACTION = 0.4
 # A polygon's corner turns by about a k-th of a turn (a square's by 90 degrees, a triangle's by
 # 120): a corner that turns by less than half of that is a side drawn bent (a triangle whose
@@ -190,13 +199,17 @@ class Context:
     """What the models need: the path, its pieces and the price of what lies outside a..b.
 
     ``outside`` (N, N) is the cost of explaining everything but points a..b (inf where a..b is
-    not a candidate); ``turning`` (N,) the cumulative turning of the path (`pieces.turning`).
+    not a candidate); ``turning`` (N,) the cumulative turning of the path (`pieces.turning`),
+    ``corner_turning`` (N,) the same with a hook at a corner read the way the path came into it
+    (``hooks``), which the polygons count.
     """
 
     measure: PathMeasure
     tables: PieceTables
     outside: NDArray[np.float64]
     turning: NDArray[np.float64]
+    corner_turning: NDArray[np.float64]
+    reaches: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     @property
     def arc_length(self) -> NDArray[np.float64]:
@@ -208,9 +221,11 @@ class Context:
         return param_price(self.measure.tau)
 
 
-def make_context(measure: PathMeasure, tables: PieceTables, outside: NDArray[np.float64]
+def make_context(measure: PathMeasure, tables: PieceTables, outside: NDArray[np.float64],
+                 reaches: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
                  ) -> Context:
-    return Context(measure, tables, outside, turning(measure.q, measure.tau))
+    return Context(measure, tables, outside, turning(measure.q, measure.tau),
+                   turning(measure.q, measure.tau, hooks=True), reaches)
 
 
 def param_price(tau_m: float) -> float:
@@ -271,20 +286,85 @@ def _candidates(ctx: Context, min_steps: int) -> NDArray[np.bool_]:
     return np.asarray((b - a >= min_steps) & np.isfinite(ctx.outside))
 
 
-def _closed(ctx: Context, mask: NDArray[np.bool_], turns_range: tuple[float, float]
-            ) -> NDArray[np.bool_]:
-    """``mask`` where the path from a to b turns by ``turns_range`` turns (either way)."""
+def _closed(ctx: Context, mask: NDArray[np.bool_], turns_range: tuple[float, float],
+            corners: bool = False) -> NDArray[np.bool_]:
+    """``mask`` where the path from a to b turns by ``turns_range`` turns (either way); with
+    ``corners`` as a polygon's corners count it (`Context.corner_turning`)."""
     n = ctx.measure.n
     a, b = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    inner = ctx.turning[np.maximum(b - 1, 0)] - ctx.turning[a]
+    t = ctx.corner_turning if corners else ctx.turning
+    inner = t[np.maximum(b - 1, 0)] - t[a]
     turns = np.abs(inner) / (2 * np.pi)
     return mask & (b > a + 1) & (turns >= turns_range[0]) & (turns <= turns_range[1])
 
 
+def retraced_outside(ctx: Context) -> NDArray[np.float64]:
+    """(N, N) ``outside`` for a stroke a..b whose approach may end in a wind-up and whose
+    retreat may begin with a return: a stretch that moves back along the stroke, within its
+    extent, no higher above its line than the tolerance, and below it only as far as it hangs
+    straight down from it (on the drawing plane; like the reach
+    it belongs to, it swings back on the sphere about the shoulder, out of the plane, as the
+    stroke's ends do).
+
+    The arm is raised to draw: before and after the stroke it is held no higher than for the
+    stroke itself, and a swipe's return sinks as the arm is let down, so only the distance
+    above the line is charged, not the sag below it. A step's motion back along the stroke is
+    explained at the reach's price, the rest of it (sinking, moving on) costs its length; the
+    point where the retrace turns into the reach is one parameter. A stroke is retraced once, a
+    wind-up or a return: retraced on both sides it goes back and forth three times, a wave
+    (`WAVE_MIN_SWEEPS`); for the same reason a retrace goes back one way, moving the stroke's
+    way by at most a tolerance, and the stroke goes its own way, moving back by at most a
+    tolerance (else they hold sweeps of a wave). Where ``ctx.reaches`` is None (a whole
+    drawing), ``outside`` itself.
+    """
+    if ctx.reaches is None:
+        return ctx.outside
+    approach, retreat = ctx.reaches
+    m, t = ctx.measure, ctx.tables
+    d = t.end - t.start  # (N, N, 2)
+    length = np.linalg.norm(d, axis=-1)
+    u = d / np.maximum(length, _TINY_M)[..., None]
+    up = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+    up = np.where(up[..., 1:2] < 0, -up, up)  # the line's normal towards +v (up)
+    rel = m.q[None, None, :, :] - t.start[:, :, None, :]  # (N, N, K, 2)
+    above = np.einsum("abkc,abc->abk", rel, up)
+    # a point below the line is raised by its sag onto it, which moves it along a slanted line
+    # (and, on a steep one, past its ends: a steep stroke's return hangs below it nowhere)
+    lift = np.maximum(-above, 0.0) / np.maximum(up[..., 1:2], _TINY)
+    raw = np.einsum("abkc,abc->abk", rel, u) + lift * u[..., 1:2]
+    ok = (above <= m.tau) & (raw >= -m.tau) & (raw <= length[..., None] + m.tau)
+    along = np.clip(raw, 0.0, length[..., None])
+    back = np.maximum(along[..., :-1] - along[..., 1:], 0.0)
+    explained = np.where(ok[..., :-1] & ok[..., 1:], np.minimum(back, m.step), 0.0)
+    step_cost = m.step - (1.0 - REACH_PRICE) * explained  # (N, N, K - 1)
+    cum = np.concatenate([np.zeros(step_cost.shape[:2] + (1,)), np.cumsum(step_cost, -1)], -1)
+    n = m.n
+    k = np.arange(n)
+    a_idx, b_idx = np.meshgrid(k, k, indexing="ij")
+    at_b = np.take_along_axis(cum, b_idx[..., None], -1)  # (N, N, 1)
+    at_a = np.take_along_axis(cum, a_idx[..., None], -1)
+    later = k[None, None, :] > b_idx[..., None]
+    fwd = np.maximum(along[..., 1:] - along[..., :-1], 0.0)  # motion the stroke's way
+    sweep = np.concatenate([np.zeros(fwd.shape[:2] + (1,)), np.cumsum(fwd, -1)], -1)
+    later &= sweep - np.take_along_axis(sweep, b_idx[..., None], -1) <= m.tau  # one way back
+    ret = np.where(later, cum - at_b + retreat[None, None, :], np.inf).min(-1) + ctx.price
+    earlier = ((k[None, None, :] < a_idx[..., None])
+               & (np.take_along_axis(sweep, a_idx[..., None], -1) - sweep <= m.tau))
+    wind = np.where(earlier, at_a - cum + approach[None, None, :], np.inf).min(-1) + ctx.price
+    best = np.minimum(wind + retreat[None, :], approach[:, None] + ret)  # one retrace, not two
+    backs = np.concatenate([np.zeros(back.shape[:2] + (1,)), np.cumsum(back, -1)], -1)
+    one_way = (np.take_along_axis(backs, b_idx[..., None], -1)
+               - np.take_along_axis(backs, a_idx[..., None], -1))[..., 0] <= m.tau
+    best = np.where(one_way, best, np.inf)  # a stroke that goes back on itself is no stroke
+    return np.where(np.isfinite(ctx.outside), np.minimum(ctx.outside, best), np.inf)
+
+
 def fit_line(ctx: Context) -> Hypothesis | None:
     """The cheapest single stroke (straight, or bowed no more than an arm's swing), with the
-    span of the candidate strokes near it (`boundary_span`)."""
+    span of the candidate strokes near it (`boundary_span`); its approach and retreat may
+    retrace it (`retraced_outside`)."""
     mask = _candidates(ctx, MIN_STEPS)
+    ctx = replace(ctx, outside=retraced_outside(ctx))
     total = np.where(mask, ctx.outside + ctx.tables.cost + LINE_PARAMS * ctx.price, np.inf)
     if not np.any(np.isfinite(total)):
         return None
@@ -336,7 +416,8 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     end that far from its start); each side not covered by its points, beyond one tolerance
     at each end (a rounded corner), costs its length. Returns (cost, corners (K, 2) in the
     order drawn) or None for a polygon that is not convex, has a corner that hardly turns
-    (`MIN_CORNER_TURN_FRACTION`), or a path that is not closed (`CLOSURE_FRACTION`).
+    (`MIN_CORNER_TURN_FRACTION`), or a path that is not closed (`CLOSURE_FRACTION`: its ends
+    near each other, or both near the closing corner, drawn through).
     """
     m, q = ctx.measure, ctx.measure.q
     w = np.concatenate([[0.0], m.step2]) + _TINY_M
@@ -354,6 +435,9 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     v = np.array(corners)
     sides = np.roll(v, -1, axis=0) - v
     gap = float(np.linalg.norm(q[breaks[-1]] - q[breaks[0]]))
+    if not merge_ends:  # or drawn through the closing corner: both drawn ends near it
+        tails = (_tail(m, breaks[0], -1, v[0], v[1]), _tail(m, breaks[-1], 1, v[0], v[-1]))
+        gap = min(gap, max(tails))
     closing = CLOSURE_FRACTION * float(np.max(np.linalg.norm(sides, axis=1)))
     if gap >= closing:
         return None  # an open path is no polygon
@@ -390,10 +474,35 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
     return cost + uncovered + max(travel - perimeter - 2 * m.tau * k, 0.0), v
 
 
+def _tail(m: PathMeasure, end: int, way: int, corner: NDArray[np.float64],
+          other: NDArray[np.float64]) -> float:
+    """How far from ``corner`` the side from ``other`` to it is drawn on past it: the end point
+    ``end``, and the points before it (``way`` -1) or after it (+1) as long as the side's line
+    explains each (`PathMeasure.rho` below 1, in the plane and within a tolerance of the line),
+    measured along the line beyond the corner.
+
+    A polygon's part is cut where its cost is least, and the path beyond the cut is the
+    reach's to explain; a stroke that runs on straight past the cut is still drawn, and still
+    the side's tail (an X's strokes run on to their ends, half a stroke past the crossing).
+    """
+    u = corner - other
+    u = u / max(float(np.linalg.norm(u)), _TINY_M)
+    tail = float(np.linalg.norm(m.q[end] - corner))
+    k = end + way
+    while 0 <= k < m.n:
+        rel = m.q[k] - corner
+        across = abs(float(rel[0] * u[1] - rel[1] * u[0]))
+        if m.rho(np.array([across]), np.array([k]))[0] >= 1.0:
+            break
+        tail = max(tail, float(rel @ u))
+        k += way
+    return tail
+
+
 def fit_polygon(ctx: Context, corners: int) -> Hypothesis | None:
     """The cheapest closed convex polygon with ``corners`` corners (its span: `boundary_span`)."""
     kind = POLYGON_KINDS[corners]
-    mask = _closed(ctx, _candidates(ctx, corners), CLOSED_TURNS)
+    mask = _closed(ctx, _candidates(ctx, corners), CLOSED_TURNS, corners=True)
     found: list[Hypothesis] = []
     for pieces, merge in ((corners, False), (corners + 1, True)):
         chain, back = chain_costs(ctx.tables.line_cost, pieces)
