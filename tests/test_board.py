@@ -204,3 +204,32 @@ def test_metrics_json_describes_the_board_and_the_layout(tmp_path):
     assert d["board_layout"]["mode"] == "scaled" and d["board_layout"]["figures"] == 1
     u0, v0, u1, v1 = d["board_layout"]["figure_boxes_m"][0]
     assert u1 <= -0.02 or u0 >= 0.02 or v1 <= -0.02 or v0 >= 0.02  # beside the keep-out
+
+
+def test_a_thin_board_keeps_only_the_pens_border_where_a_program_needs_it():
+    """Two squares on the board tilted 30 deg back: its 3.5 cm region less the thin region's
+    border leaves room for squares too small to read; inside the pen's own border they are
+    legible, and inside the region."""
+    from robotlib.gesture.layout import LEGIBLE_SIZE_M, plan_layout
+    from robotlib.pipeline.config import FIGURE
+    from robotlib.pipeline.goal import (
+        PEN_BORDER_M,
+        SMALL_REGION_MARGIN_SHARE,
+        board_strokes,
+    )
+    from robotlib.pipeline.pen_plan import lift_height
+    from robotlib.pipeline.pen_reach import comfortable_region
+
+    arm = load_robot("nao").arm("right")
+    board = robot_board("tilted-30")
+    square = np.array([[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1], [-0.1, -0.1]])
+    program = ((square,), (square + [0.3, 0.0],))
+    region = comfortable_region("nao", board, lift_height(arm))
+    thin = SMALL_REGION_MARGIN_SHARE * min(region.size_m)
+    assert not plan_layout(program, region, (), thin, ["square"] * 2).legible(["square"] * 2)
+    placed = board_strokes(arm, program, board, FIGURE, ["square", "square"])
+    for p in placed.layout.figures:
+        pts = np.concatenate(p.strokes)
+        assert np.ptp(pts, axis=0).max() >= LEGIBLE_SIZE_M["square"] - 1e-9
+        assert pts[:, 1].min() >= region.v0_m + PEN_BORDER_M - 1e-9
+        assert pts[:, 1].max() <= region.v1_m - PEN_BORDER_M + 1e-9

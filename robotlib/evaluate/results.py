@@ -81,6 +81,7 @@ METRICS: dict[str, tuple[str, ...]] = {
     "drawing_closure": ("drawing", "closure"),
     "drawing_demo_closure": ("drawing", "demo_closure"),
     "drawing_inked_fraction": ("drawing", "inked_fraction"),
+    "drawing_ink_from_plan_max_mm": ("drawing", "pen", "ink_from_plan_max_mm"),
     "drawing_demo_class": ("drawing", "demo_class"),
     "drawing_robot_class": ("drawing", "robot_class"),
     "drawing_layout_mode": ("drawing", "board_layout", "mode"),

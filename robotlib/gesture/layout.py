@@ -51,6 +51,7 @@ def legible_size_m(kind: str | None) -> float:
 #: (`robotlib.gesture.models.PEN_PRECISION_M`).
 KEEP_OUT_CLEARANCE_M = PEN_PRECISION_M
 SAMPLE_STEP_M = 0.001  # the strokes are tested against the keep-outs every millimetre
+_SIZE_SLACK_M = 1e-9  # a figure scaled to its legible size is legible, rounding aside
 SHRINK = 0.95  # each smaller scale tried is this much of the last
 OFFSET_STEP_M = 0.005  # the positions tried for a figure's centre, on a grid this fine
 
@@ -75,6 +76,16 @@ class BoardLayout:
     def figure_of_stroke(self) -> tuple[int, ...]:
         """The figure each of `strokes` belongs to."""
         return tuple(i for i, p in enumerate(self.figures) for _ in p.strokes)
+
+    def legible(self, kinds: Sequence[str | None] | None = None) -> bool:
+        """Is every figure at least the size its kind is legible at (`legible_size_m`;
+        without ``kinds`` the largest legible size)?"""
+        for i, p in enumerate(self.figures):
+            lo, hi = strokes_box(p.strokes)
+            least = legible_size_m(None if kinds is None else kinds[i])
+            if float(np.max(hi - lo)) < least - _SIZE_SLACK_M:
+                return False
+        return True
 
     def describe(self) -> dict[str, Any]:
         """metrics.json's ``drawing.board_layout``: the mode, the scale, the region and each

@@ -161,6 +161,10 @@ class PenStats:
     max_penetration_mm: float
     strokes: int
     inked_fraction: float  # ink length over the planned pen path's length
+    # how far the ink lies from the planned pen path (its pen-down strokes), millimetres:
+    # the median and the largest over the ink's points; None without a planned stroke
+    ink_from_plan_median_mm: float | None = None
+    ink_from_plan_max_mm: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -244,11 +248,39 @@ def pen_stats(trace: PenTrace, strokes: tuple[NDArray[np.float64], ...],
     down = trace.down
     ink = sum(path_length(np.concatenate([s[::INK_LENGTH_STEP], s[-1:]])) for s in strokes)
     planned = path_length(planned_uv)
+    off = distances_to_path(np.concatenate(strokes), planned_uv) if strokes else np.zeros(0)
+    off = off[np.isfinite(off)]
     return PenStats(
         max_force_n=float(trace.force_n.max(initial=0.0)),
         mean_force_n=float(trace.force_n[down].mean()) if down.any() else 0.0,
         max_penetration_mm=MM_PER_M * float(trace.penetration_m.max(initial=0.0)),
-        strokes=len(strokes), inked_fraction=ink / planned if planned > 0 else 0.0)
+        strokes=len(strokes), inked_fraction=ink / planned if planned > 0 else 0.0,
+        ink_from_plan_median_mm=MM_PER_M * float(np.median(off)) if off.size else None,
+        ink_from_plan_max_mm=MM_PER_M * float(off.max()) if off.size else None)
+
+
+def distances_to_path(points: NDArray[np.float64], path: NDArray[np.float64],
+                      chunk: int = 512) -> NDArray[np.float64]:
+    """(K,) each point's distance to the nearest segment of ``path`` (N, 2), whose NaN rows
+    separate strokes (no segment across them); inf for every point when it has none.
+
+    >>> distances_to_path(np.array([[0.5, 1.0], [3.0, 0.0]]),
+    ...                   np.array([[0.0, 0.0], [1.0, 0.0], [np.nan, np.nan], [2.0, 0.0]])).tolist()
+    [1.0, 2.0]
+    """
+    a, b = path[:-1], path[1:]
+    keep = np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1)
+    a, b = a[keep], b[keep]
+    if len(a) == 0:
+        return np.full(len(points), np.inf)
+    d = b - a
+    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-24)
+    out = np.empty(len(points))
+    for k in range(0, len(points), chunk):
+        p = points[k:k + chunk, None, :] - a[None]
+        t = np.clip(np.einsum("kij,ij->ki", p, d) / dd, 0.0, 1.0)
+        out[k:k + chunk] = np.linalg.norm(p - t[..., None] * d, axis=2).min(axis=1)
+    return out
 
 
 def no_ink_reason(trace: PenTrace | None) -> str | None:

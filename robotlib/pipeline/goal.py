@@ -11,6 +11,7 @@ keep their aspect, orientation and direction of travel in the board's comfortabl
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -36,6 +37,11 @@ REGION_MARGIN_M = 0.01  # free border kept inside the comfortable region
 #: circle, triangle and cross were read as `other` (`robotlib evaluate --figures circle,
 #: triangle,cross,line-left --level figure --from-rest --boards all`, README).
 SMALL_REGION_MARGIN_SHARE = 0.15
+#: The least border: the pen's largest deviation from its planned path, 2.7 mm
+#: (metrics.json `drawing.pen.ink_from_plan_max_mm`, `square*2` from rest on the default
+#: board), rounded up. A program that cannot be laid out legibly inside the border above is
+#: laid out again inside this one, on the thin boards: the region's edges are reachable.
+PEN_BORDER_M = 0.003
 
 
 def arm_length_m() -> tuple[float, float]:
@@ -106,13 +112,24 @@ def board_strokes(arm: Arm, strokes: ProgramStrokes, board: BoardPose, drawn_fro
     robot's board by `robotlib.gesture.layout.plan_layout`, each figure no smaller than its
     kind (``kinds``, in order) is legible at: in the board's comfortable region,
     beside its keep-out regions, the demonstrated layout kept, scaled as one or re-laid (a
-    RuntimeFailure when it cannot be drawn)."""
+    RuntimeFailure when it cannot be drawn inside a border of `PEN_BORDER_M` either)."""
     try:
         region = comfortable_region(arm.robot.name, board, lift_height(arm))
     except BadInput as exc:
         raise RuntimeFailure(f"nothing can be drawn on this board: {exc}") from None
     margin = min(REGION_MARGIN_M, SMALL_REGION_MARGIN_SHARE * min(region.size_m))
-    layout = plan_layout(strokes, region, board.keep_out_m, margin, kinds)
+    # too thin for legible figures inside the border: inside the pen's own (a single figure
+    # is drawn as large as it fits, legible or not)
+    try:
+        layout = plan_layout(strokes, region, board.keep_out_m, margin, kinds)
+    except RuntimeFailure:
+        if margin <= PEN_BORDER_M:
+            raise
+        layout = plan_layout(strokes, region, board.keep_out_m, PEN_BORDER_M, kinds)
+    else:
+        if margin > PEN_BORDER_M and not layout.legible(kinds):
+            with contextlib.suppress(RuntimeFailure):
+                layout = plan_layout(strokes, region, board.keep_out_m, PEN_BORDER_M, kinds)
     return BoardStrokes(drawn_from, strokes, layout, board)
 
 
