@@ -234,3 +234,35 @@ def test_the_wrist_ray_bridges_only_what_it_measures() -> None:
     away = WristRay(away.shoulder, away.origin, -away.direction, away.lengths)  # behind the camera
     assert all(f.status == "missing" for f in bridge_gaps(frames, wrist=lambda m: away)[5:9])
     assert all(f.status == "missing" for f in bridge_gaps(frames, wrist=lambda m: None)[5:9])
+
+
+def test_a_gap_longer_than_the_guessable_is_bridged_where_the_upper_arm_is_measured() -> None:
+    """The wrist hidden for four frames (one more than `MAX_GAP_FRAMES` guessed), the shoulder
+    and the elbow seen: each frame's upper arm is measured, so none is guessed and the gap is
+    bridged; the same gap with the elbow hidden too, or seen but not measurable, stays
+    missing, and more than twice the guessable is never bridged."""
+    from vision.markers import Marker, Markers
+    from vision.stick_figure import rq_to_direction
+
+    hidden = {4, 5, 6, 7}
+    frames, truth = _frames(12, hidden)
+    m = Marker((1.0, 1.0), 5.0)
+    seen = Markers(m, m, None, ("ok", "ok", "missing"))
+    frames = [replace(f, markers=seen) if i in hidden else f for i, f in enumerate(frames)]
+    order = iter(sorted(hidden) * 2)  # asked once a hidden frame, in order, on each call
+
+    def upper(markers: Markers) -> np.ndarray:
+        assert markers is seen
+        return rq_to_direction(truth[next(order), :2])[None]
+
+    assert [f.status for f in bridge_gaps(frames)][4:8] == ["missing"] * 4
+    out = bridge_gaps(frames, upper=upper)
+    for k in sorted(hidden):
+        assert out[k].status == "interpolated"
+        assert stick_error_deg(out[k].stick, truth[k])[0] < 1e-6  # the measured upper arm
+    assert [f.status for f in bridge_gaps(frames, upper=lambda _: np.zeros((0, 3)))][4:8] == \
+        ["missing"] * 4
+    longer, _ = _frames(14, set(range(3, 10)))  # seven frames: more than twice three
+    longer = [replace(f, markers=seen) if 3 <= i < 10 else f for i, f in enumerate(longer)]
+    assert all(f.status == "missing" for f in bridge_gaps(
+        longer, upper=lambda _: np.array([[1.0, 0.0, 0.0]]))[3:10])

@@ -294,7 +294,7 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES,
                 wrist: Callable[[Markers], WristRay | None] | None = None
                 ) -> tuple[PerceivedFrame, ...]:
     """Fill runs of frames without a figure between frames with one, where at most
-    ``max_gap`` of them are guessed, and at most twice that in all.
+    ``max_gap`` of them are guessed (neither segment measured), and at most twice that in all.
 
     Each segment's direction is interpolated through the frames with a figure on both sides:
     with two on each side (or two on one), a cubic (or quadratic) through them, component by
@@ -306,7 +306,13 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES,
     Where a filled frame still shows the shoulder and the elbow (the wrist hidden, often by
     the body), ``upper`` (the estimator's `upper_directions`) gives the upper arm's possible
     directions from them, and the one nearest the interpolated direction replaces it: only the
-    forearm is then interpolated.
+    forearm is then interpolated, and the frame counts as measured, not guessed. The hand
+    crossing in front of the body hides the wrist from a camera behind the demonstrator for
+    four frames at 15 fps (UTD-MHAD s4's triangle and cross, a11_s4_t4, a8_s4_t4); a gap left
+    unbridged is no better off, since the path level's reader then joins its ends by a chord
+    (`robotlib.gesture.segment.prepare_path`). On the 111 UTD-MHAD clips' true figures (gaps
+    of 4 and 6 frames cut anywhere in the performed frames, `tools/gap_fill_error.py`) the
+    hand bridged this way is 8 and 12 cm from the truth on average, the chord 16 and 23 cm.
 
     Where it shows the shoulder and the wrist (the elbow hidden: the upper arm points away
     from a camera behind the demonstrator, and the elbow passes behind the torso), ``wrist``
@@ -328,6 +334,13 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES,
             return None
         return wrist(m)
 
+    def upper_of(k: int) -> NDArray[np.float64] | None:
+        m = out[k].markers
+        if upper is None or m is None:
+            return None
+        options = upper(m)
+        return options if len(options) else None
+
     t = 0
     while t < n:
         if out[t].has_figure or out[t].status in _NOT_BRIDGED:
@@ -341,7 +354,8 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES,
                 or not out[end].has_figure:
             continue
         rays = [ray_of(k) for k in range(start, end)]
-        if sum(r is None for r in rays) > max_gap:
+        uppers = [upper_of(k) for k in range(start, end)]
+        if sum(r is None and u is None for r, u in zip(rays, uppers, strict=True)) > max_gap:
             continue
         known = [i for i in (start - 2, start - 1) if i >= 0 and out[i].has_figure] + [
             i for i in (end, end + 1) if i < n and out[i].has_figure]
@@ -352,18 +366,16 @@ def bridge_gaps(frames: Sequence[PerceivedFrame], max_gap: int = MAX_GAP_FRAMES,
                                                    len(known) - 1)
         a, b = stick_directions(out[start - 1].stick), stick_directions(out[end].stick)
         measured = 0
-        for k, ray in zip(range(start, end), rays, strict=True):
+        for k, ray, options in zip(range(start, end), rays, uppers, strict=True):
             w = (k - start + 1) / (end - start + 1)
             if len(known) >= 3:
                 d = np.polynomial.polynomial.polyval(float(k), fit).reshape(2, 3)
                 d = d / np.linalg.norm(d, axis=1, keepdims=True)
             else:
                 d = np.array([_slerp(a[s], b[s], w) for s in range(2)])
-            seen = out[k].markers
-            if upper is not None and seen is not None:
-                options = upper(seen)
-                if len(options):
-                    d[0] = options[int(np.argmax(options @ d[0]))]
+            if options is not None:
+                d[0] = options[int(np.argmax(options @ d[0]))]
+                measured += 1
             if ray is not None:
                 l1, l2 = ray.lengths
                 reach = (1 - w) * np.linalg.norm(l1 * a[0] + l2 * a[1]) \
