@@ -147,3 +147,35 @@ def test_strokes_are_matched_stroke_by_stroke():
     assert shape_error(reference, ink) < 0.05
     a, b = resample_by_arc_length(reference, 100), resample_by_arc_length(ink, 100)
     assert np.sqrt(np.mean(np.sum((a - b) ** 2, axis=1))) > 0.01  # one sample jumps strokes
+
+
+def _ink_of(plan: np.ndarray, step_m: float = 1e-4) -> np.ndarray:
+    """A pen's ink along ``plan`` sampled every ``step_m`` (a physics step's travel)."""
+    return resample_by_arc_length(plan, step=step_m)
+
+
+def test_the_ink_is_measured_at_the_pens_resolution_not_its_slip():
+    """A pen that lands and lifts slipping 1 mm back and forth over ink it already left draws
+    the same figure on the board: the shape error of its ink against its plan stays that of the
+    plain ink, where the raw samples (their arc length grown by the slip) drift along it."""
+    from robotlib.pipeline.drawing import INK_RESOLUTION_M, compare, drawn_path, resolved
+
+    plan = 0.03 * np.c_[np.cos(T), np.sin(T)]  # a circle 6 cm across, as the robot draws
+    ink = _ink_of(plan)
+    back = ink[0] + 1e-3 * (ink[1] - ink[0]) / np.linalg.norm(ink[1] - ink[0])
+    slip = np.linspace(ink[0], back, 10)
+    slipped = np.concatenate([slip, slip[::-1], slip, slip[::-1], ink, ink[-10:][::-1],
+                              ink[-10:]])
+    raw = shape_error(plan, slipped)
+    assert raw > 0.02  # what the raw samples measure: the slip moved the resampled points
+    assert shape_error(plan, drawn_path((slipped,), slipped)) < 0.01
+    assert compare(plan, slipped, (slipped,)).shape_error < 0.01
+    assert shape_error(plan, drawn_path((ink,), ink)) < 0.01
+    # a stroke's real shape, coarser than the resolution, is kept: a zigzag 5 mm across
+    # stays far nearer its plan than the straight line through it
+    zig = np.c_[np.linspace(0, 0.06, 13), 0.005 * (np.arange(13) % 2)]
+    np.testing.assert_allclose(resolved(_ink_of(zig))[[0, -1]], zig[[0, -1]], atol=1e-12)
+    flat = shape_error(zig, zig * [1, 0] + [0, 0.0025])
+    assert shape_error(zig, drawn_path((_ink_of(zig),), zig)) < 0.3 * flat
+    kept = resolved(_ink_of(plan))
+    assert np.all(np.linalg.norm(np.diff(kept[:-1], axis=0), axis=1) >= INK_RESOLUTION_M)

@@ -2,7 +2,8 @@
 
 Requires: the demonstrated drawing and the robot's pen path (its ink on a backend that draws).
 Provides: a `Drawing`: both drawings on their boards, the shape error (`shape_error`: 100
-points by arc length a side, centred, unit RMS radius, no rotation removed, either traversal),
+points by arc length a side, centred, unit RMS radius, no rotation removed, either traversal;
+the robot's ink at the precision its pen is placed to, `INK_RESOLUTION_M`),
 the closure, both read as figures by `robotlib.gesture`'s recogniser (the hline/vline/circle
 class is derived from those figures), and how the pen pressed.
 
@@ -27,12 +28,23 @@ from robotlib.motion.figures import figure_truth
 from robotlib.motion.program import parse_program
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration
+from robotlib.pipeline.pen_plan import TRACE_STEP_M
 
 RESAMPLE_POINTS = 100  # DESIGN.md §8: the shape error compares 100 points a side
 # A drawing that ends this near its start (`closure`, a fraction of the figure's own size, its
 # bounding box's diagonal) is closed: a line's closure is 1, a cross's of two strokes crossing
 # at right angles 0.7, a circle or a polygon closed within a third of its size below 0.3.
 CLOSED_MAX_CLOSURE = 0.3
+# The robot's ink is measured at the precision its pen is placed to: its targets lie
+# `pen_plan.TRACE_STEP_M` (2 mm, twice the pen's 1 mm reach tolerance) apart. Finer than that
+# the ink's samples (one a physics step, 0.1 mm apart) hold the tip slipping back and forth
+# where it lands and lifts, about 1 mm twice over (a10_s4_t3's circle, 6 cm across), over
+# board points it has already inked: the ink on the board is the same, but its arc length
+# grew by 2-4 mm at each end and every point resampled after it moved along, by up to 0.15 of
+# the figure's RMS radius (ink against plan 0.083, 0.026 at this resolution; against the
+# demonstration 0.109 and 0.058, the plan against it 0.064). So each stroke of the ink is
+# thinned to points this far apart before it is resampled (`resolved`).
+INK_RESOLUTION_M = TRACE_STEP_M
 
 
 def board_uv(points_m: ArrayLike) -> NDArray[np.float64]:
@@ -78,11 +90,28 @@ def _strokes_of(path: NDArray[np.float64]) -> list[NDArray[np.float64]]:
     return [path[r] for r in runs(np.all(np.isfinite(path), axis=1))]
 
 
+def resolved(stroke: ArrayLike, resolution_m: float = INK_RESOLUTION_M) -> NDArray[np.float64]:
+    """A stroke's points (K, 2) thinned to ``resolution_m``: each point kept is that far from
+    the one kept before it, the last point kept too (`INK_RESOLUTION_M`)."""
+    p = np.asarray(stroke, dtype=float)
+    if len(p) < 2:
+        return p
+    keep = [0]
+    for i in range(1, len(p)):
+        if np.linalg.norm(p[i] - p[keep[-1]]) >= resolution_m:
+            keep.append(i)
+    if keep[-1] != len(p) - 1:
+        keep.append(len(p) - 1)
+    return p[keep]
+
+
 def drawn_path(strokes: tuple[NDArray[np.float64], ...], path: NDArray[np.float64]
                ) -> NDArray[np.float64]:
     """What a robot drew, for the shape errors: its strokes with the pen lifted between them
-    (`joined`), or ``path`` when it has none."""
-    return joined(strokes) if strokes else path
+    (`joined`), or ``path`` when it has none, each stroke at the ink's resolution
+    (`resolved`)."""
+    parts = tuple(strokes) if strokes else tuple(_strokes_of(np.asarray(path, dtype=float)))
+    return joined(tuple(resolved(s) for s in parts)) if parts else path
 
 
 def resampled_pair(path_a: ArrayLike, path_b: ArrayLike, n: int = RESAMPLE_POINTS
