@@ -36,7 +36,8 @@ def test_a_failed_imitate_into_a_new_folder_leaves_no_folder(tmp_path: Path) -> 
     assert not (tmp_path / "a").exists()
     # the same folders, with good input, are made
     assert main(["imitate", *FAST, "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) >= ["drawing.png", "joints.png", "metrics.json"]
+    written = {p.name for p in out.iterdir()}
+    assert {"drawing.png", "ink.csv", "joints.png", "metrics.json"} <= written
 
 
 @pytest.mark.parametrize("special", ["symlink", "fifo"])

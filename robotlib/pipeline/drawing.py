@@ -178,6 +178,8 @@ def closure(path: ArrayLike) -> float:
 INK = "ink"
 FORWARD_MODEL = "forward-model path (the kinematic backend: no contact)"
 MM_PER_M = 1e3  # the pen's penetration is reported in millimetres
+# a planned segment's squared length is at least this (m^2): a repeated target is a point
+_TINY_M2 = 1e-24
 INK_LENGTH_STEP = 8  # physics samples per point when measuring ink length (30 Hz at 240 Hz)
 
 
@@ -303,7 +305,7 @@ def distances_to_path(points: NDArray[np.float64], path: NDArray[np.float64],
     if len(a) == 0:
         return np.full(len(points), np.inf)
     d = b - a
-    dd = np.maximum(np.einsum("ij,ij->i", d, d), 1e-24)
+    dd = np.maximum(np.einsum("ij,ij->i", d, d), _TINY_M2)
     out = np.empty(len(points))
     for k in range(0, len(points), chunk):
         p = points[k:k + chunk, None, :] - a[None]
