@@ -111,6 +111,18 @@ def test_ink_lands_on_a_tilted_board_and_a_table_where_planned(name, stroke):
     assert collisions is not None and collisions.summary()["count"] == 0
 
 
+@pytest.mark.parametrize("values, says", [
+    ([0.2, -0.1, 0.0, 0.3, 0.2], "got 5"),
+    ([0.2, -0.1, 0.0, 0.3, 0.2, 0.1, 0.0, 0.1], "got 8"),
+    ([0.2, -0.1, 0.0, 0.3, float("nan"), 0.1], "finite numbers"),
+    ([0.2, "a", 0.0, 0.3, 0.2, 0.1], "list of numbers"),
+    (None, "list of numbers"),
+])
+def test_a_malformed_board_list_from_the_robot_is_one_clear_error(values, says):
+    with pytest.raises(BadInput, match=says):
+        BoardPose.from_list(values)
+
+
 def test_a_board_as_a_robot_memory_list_and_a_log_without_tilt_read_back():
     board = BoardPose((0.2, -0.1, 0.0), 0.3, (0.2, 0.1), 0.5, ((-0.01, -0.01, 0.0, 0.02),))
     assert BoardPose.from_list(board.to_list()) == board

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robotlib.backends.base import RobotBackend
+from robotlib.common.errors import BadInput
 from robotlib.robots.description import Marker
 
 if TYPE_CHECKING:
@@ -85,8 +86,15 @@ class BoardPose:
     @classmethod
     def from_list(cls, values: Sequence[float]) -> BoardPose:
         """The board of `to_list` (six numbers, without tilt and keep-outs, is a vertical board
-        without any, as written before the tilt)."""
-        x = [float(v) for v in values]
+        without any, as written before the tilt). The list crosses the NAOqi protocol: BadInput,
+        in one line, for anything else than 6, 7 or 7 + 4k finite numbers."""
+        try:
+            x = [float(v) for v in values]
+        except (TypeError, ValueError):
+            raise BadInput(f"a board is a list of numbers, got {values!r:.80}") from None
+        if len(x) < 6 or (len(x) > 7 and (len(x) - 7) % 4) or not np.all(np.isfinite(x)):
+            raise BadInput(f"a board is 6, 7 or 7 + 4k finite numbers (centre, yaw, size, tilt, "
+                           f"keep-outs), got {len(x)}: {x!r:.80}")
         rest = x[7:]
         keep = tuple((rest[i], rest[i + 1], rest[i + 2], rest[i + 3])
                      for i in range(0, len(rest) - 3, 4))
