@@ -47,6 +47,14 @@ def legible_size_m(kind: str | None) -> float:
     return LEGIBLE_SIZE_M.get(kind or "", max(LEGIBLE_SIZE_M.values()))
 
 
+def legible_sizes_m(kinds: Sequence[str | None] | None, n: int) -> list[float]:
+    """`legible_size_m` of each of ``n`` figures of ``kinds`` (None: kinds unknown);
+    BadInput when there are not ``n`` kinds."""
+    if kinds is not None and len(kinds) != n:
+        raise BadInput(f"layout: {len(kinds)} kinds for {n} figures")
+    return [legible_size_m(None if kinds is None else k) for k in (kinds or [None] * n)]
+
+
 #: How far the pen's line stays from a keep-out region (m): the pen's precision
 #: (`robotlib.gesture.models.PEN_PRECISION_M`).
 KEEP_OUT_CLEARANCE_M = PEN_PRECISION_M
@@ -80,10 +88,10 @@ class BoardLayout:
     def legible(self, kinds: Sequence[str | None] | None = None) -> bool:
         """Is every figure at least the size its kind is legible at (`legible_size_m`;
         without ``kinds`` the largest legible size)?"""
-        for i, p in enumerate(self.figures):
+        least = legible_sizes_m(kinds, len(self.figures))
+        for p, m in zip(self.figures, least, strict=True):
             lo, hi = strokes_box(p.strokes)
-            least = legible_size_m(None if kinds is None else kinds[i])
-            if float(np.max(hi - lo)) < least - _SIZE_SLACK_M:
+            if float(np.max(hi - lo)) < m - _SIZE_SLACK_M:
                 return False
         return True
 
@@ -228,9 +236,7 @@ def plan_layout(figures: Sequence[Sequence[ArrayLike]], region: Region,
         raise BadInput(f"layout: a margin of {margin_m} m leaves no room in {region}") from None
     alone = [place_in_region(f, region, margin_m) for f in figs]
     top = min(p.scale for p in alone)
-    if kinds is not None and len(kinds) != len(figs):
-        raise BadInput(f"layout: {len(kinds)} kinds for {len(figs)} figures")
-    least = [legible_size_m(None if kinds is None else kinds[i]) for i in range(len(figs))]
+    least = legible_sizes_m(kinds, len(figs))
     sizes = [float(np.max(hi - lo)) for lo, hi in map(strokes_box, figs)]
     # the least common scale at which every figure is legible (a figure of no size, a dot,
     # asks nothing)
