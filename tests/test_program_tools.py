@@ -12,7 +12,7 @@ import numpy as np
 from robotlib.pipeline.ink_file import INK_FILE, write_ink
 
 TOOLS = Path(__file__).resolve().parents[1] / "tools"
-COLUMNS = ("cell", "status", "composition", "correct_program", "robot_program_equal")
+COLUMNS = ("cell", "status", "board", "composition", "correct_program", "robot_program_equal")
 
 
 def run(tool: str, *args: str) -> subprocess.CompletedProcess[str]:
@@ -21,11 +21,11 @@ def run(tool: str, *args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_the_program_table_counts_every_cell_and_judges_the_robot_on_the_read_ones(tmp_path):
-    rows = [("a1_s1_t1+a2_s1_t1.figure.x", "ok", "pair", "true", "true"),
-            ("a1_s1_t1+a9_s1_t1.figure.x", "ok", "pair", "true", "false"),
-            ("a2_s1_t1+a9_s1_t1.figure.x", "ok", "pair", "false", "true"),
-            ("a1_s2_t1+a2_s2_t1.figure.x", "error", "pair", "", ""),
-            ("a1_s1_t1+a1_s1_t1+a1_s1_t1.figure.x", "ok", "triple", "true", "true")]
+    rows = [("a1_s1_t1+a2_s1_t1.figure.x", "ok", "default", "pair", "true", "true"),
+            ("a1_s1_t1+a9_s1_t1.figure.x", "ok", "half", "pair", "true", "false"),
+            ("a2_s1_t1+a9_s1_t1.figure.x", "ok", "half", "pair", "false", "true"),
+            ("a1_s2_t1+a2_s2_t1.figure.x", "error", "default", "pair", "", ""),
+            ("a1_s1_t1+a1_s1_t1+a1_s1_t1.figure.x", "ok", "half", "triple", "true", "true")]
     with (tmp_path / "results.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(COLUMNS)
@@ -38,9 +38,17 @@ def test_the_program_table_counts_every_cell_and_judges_the_robot_on_the_read_on
     assert lines[2].split() == ["pair", "s2_t1", "1", "1", "0/1", "0/0"]
     assert lines[4].split()[:6] == ["pair", "all", "4", "1", "2/4", "1/2"]
     assert lines[-1] == "5 of the grid's 9 cells done"
-    by_pair = run("program_table.py", str(tmp_path), "--by-pair").stdout.splitlines()
+    by_pair = run("program_table.py", str(tmp_path), "--by", "pair").stdout.splitlines()
     assert by_pair[1].split() == ["pair", "a1+a2", "2", "1", "1/2", "1/1"]
-    assert run("program_table.py", str(tmp_path / "none")).returncode == 2
+    by_board = run("program_table.py", str(tmp_path), "--by", "board").stdout.splitlines()
+    assert by_board[1].split() == ["pair", "default", "2", "1", "1/2", "1/1"]
+    assert by_board[2].split() == ["pair", "half", "2", "0", "1/2", "0/1"]
+    assert by_board[3].split() == ["triple", "half", "1", "0", "1/1", "1/1"]
+    twice = run("program_table.py", str(tmp_path), str(tmp_path)).stdout.splitlines()
+    assert twice[4].split()[:6] == ["pair", "all", "8", "2", "4/8", "2/4"]
+    assert twice[-1] == "10 of the grid's 18 cells done"
+    missing = run("program_table.py", str(tmp_path), str(tmp_path / "none"))
+    assert missing.returncode == 2 and len(missing.stderr.strip().splitlines()) == 1
 
 
 def test_reread_ink_reads_a_runs_ink_with_the_current_reader(tmp_path):

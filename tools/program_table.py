@@ -1,10 +1,12 @@
 """The composed and scripted programs of a `robotlib evaluate` run, from its results.csv: per
-composition kind and subject-trial, and per pair of actions, how many cells ran, how many
-demonstrations were read as the expected program, and of those how many robot programs equal
-the read one. Reads a run still going (its results.csv grows cell by cell): the grid's total
-is given beside the cells done.
+composition kind and subject-trial, pair of actions or robot's board, how many cells ran, how
+many demonstrations were read as the expected program, and of those how many robot programs
+equal the read one. Reads a run still going (its results.csv grows cell by cell): the grid's
+total is given beside the cells done.
 
-    python tools/program_table.py OUT_DIR [--by-pair]
+    python tools/program_table.py OUT_DIR [OUT_DIR ...] [--by subject-trial|pair|board]
+
+Several runs (the same grid on other boards, other trials) are counted as one.
 """
 
 from __future__ import annotations
@@ -20,33 +22,42 @@ from pathlib import Path
 _CLIP = re.compile(r"(a\d+)_(s\d+)_(t\d+)")
 
 
-def _key(cell: str, by_pair: bool) -> str:
-    clips = _CLIP.findall(cell.split(".")[0])
+GROUPINGS = ("subject-trial", "pair", "board")
+
+
+def _key(row: dict[str, str], by: str) -> str:
+    if by == "board":
+        return row.get("board") or "default"
+    demo = row["cell"].split(".")[0]
+    clips = _CLIP.findall(demo)
     if not clips:
-        return cell.split(".")[0]
-    subject_trial = f"{clips[0][1]}_{clips[0][2]}"
-    if by_pair:
+        return demo
+    if by == "pair":
         return "+".join(c[0] for c in clips)
-    return subject_trial
+    return f"{clips[0][1]}_{clips[0][2]}"
 
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("out")
-    p.add_argument("--by-pair", action="store_true",
-                   help="one row per pair of actions (over subjects and trials)")
+    p.add_argument("out", nargs="+", help="evaluation folders, counted together")
+    p.add_argument("--by", choices=GROUPINGS, default=GROUPINGS[0],
+                   help="one row per subject and trial (the default), per pair of actions (over "
+                        "subjects and trials) or per robot's board")
     args = p.parse_args()
-    out = Path(args.out)
-    try:
-        rows = list(csv.DictReader((out / "results.csv").open()))
-        total = json.loads((out / "grid.json").read_text()).get("cells")
-    except (OSError, ValueError) as exc:
-        print(f"{out}: not an evaluation folder ({exc})", file=sys.stderr)
-        return 2
+    rows: list[dict[str, str]] = []
+    total = 0
+    for out in map(Path, args.out):
+        try:
+            with (out / "results.csv").open(newline="") as fh:
+                rows += list(csv.DictReader(fh))
+            total += int(json.loads((out / "grid.json").read_text())["cells"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            print(f"{out}: not an evaluation folder ({exc})", file=sys.stderr)
+            return 2
     table: dict[tuple[str, str], list[int]] = defaultdict(lambda: [0, 0, 0, 0])
     for r in rows:
         kind = r.get("composition") or "program"
-        t = table[(kind, _key(r["cell"], args.by_pair))]
+        t = table[(kind, _key(r, args.by))]
         t[0] += 1
         t[1] += r["status"] != "ok"
         t[2] += r["correct_program"] == "true"
