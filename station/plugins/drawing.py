@@ -21,7 +21,7 @@ from robotlib.common.errors import BadInput
 from robotlib.gesture import recognise_path
 from robotlib.gesture.program import InkProgram, read_ink_program, read_program
 from robotlib.log import topics
-from robotlib.pipeline.drawing import board_uv, shape_error
+from robotlib.pipeline.drawing import board_uv, drawn_path, shape_error
 from station import draw
 from station.plugins import Plugin, View
 from station.protocol import Message
@@ -176,6 +176,10 @@ class Drawing(Plugin):
         lines += [f"demonstrated program: {self.demo_program()}",
                   f"robot's program: {'nothing read' if ink is None else ink.program.text}"]
         a, b = uvs.values()
+        if self.ink and any(self.ink_strokes):
+            # the ink as metrics.json measures it: each stroke at the ink's resolution, the
+            # pen lifted between them (`robotlib.pipeline.drawing.drawn_path`)
+            b = drawn_path(tuple(np.asarray(s, float) for s in self.ink_strokes if s), b)
         if len(a) >= 3 and len(b) >= 3:
             try:
                 lines.append(f"shape error {shape_error(a, b):.3f} (0 = same shape)")
