@@ -124,7 +124,7 @@ def test_a_scripted_cross_is_compared_by_its_two_strokes():
     from robotlib.pipeline.drawing import reference_drawing
 
     demo = demonstration(ImitationConfig(figure="cross"))
-    uv, _ = reference_drawing(demo)
+    uv = reference_drawing(demo).uv
     gaps = np.isnan(uv[:, 0])
     assert gaps.sum() == len(uv) - demo.drawing.sum() > 0  # the pen-up frames, and no others
     assert not gaps[0] and not gaps[-1]
@@ -179,3 +179,45 @@ def test_the_ink_is_measured_at_the_pens_resolution_not_its_slip():
     assert shape_error(zig, drawn_path((_ink_of(zig),), zig)) < 0.3 * flat
     kept = resolved(_ink_of(plan))
     assert np.all(np.linalg.norm(np.diff(kept[:-1], axis=0), axis=1) >= INK_RESOLUTION_M)
+
+
+def test_each_figure_is_measured_by_its_own_shape_wherever_the_layout_put_it():
+    from robotlib.pipeline.drawing import Drawing, figure_shape_errors, joined
+
+    t = np.linspace(0, 2 * np.pi, 60)
+    circle = np.c_[np.cos(t), np.sin(t)] * 0.1
+    line = np.c_[np.linspace(0.0, 0.3, 20), np.zeros(20)]
+    figures = (joined((circle,)), joined((line,)))
+    # the robot's: the same two figures, re-laid (the line above the circle, half the size)
+    drawn = (0.5 * circle + [2.0, 0.0], 0.5 * line + [2.0, 0.3])
+    errors = figure_shape_errors(figures, drawn, (0, 1))
+    assert errors is not None and all(e is not None and e < 1e-3 for e in errors)
+    whole = shape_error(joined(figures), joined(drawn))
+    assert whole > 0.2  # the layout moved: the whole drawing is another shape
+    # a line drawn for the circle is measured as one
+    swapped = figure_shape_errors(figures, drawn[::-1], (0, 1))
+    assert swapped is not None and all(e is not None and e > 0.3 for e in swapped)
+    # a figure the robot drew nothing of has no error, and the worst is then unknown
+    missing = figure_shape_errors(figures, drawn[:1], (0,))
+    assert missing is not None and missing[1] is None
+    d = Drawing(None, np.zeros((0, 2)), (), np.zeros((0, 2)), "ink", None, None, None, None,
+                None, figure_shape_errors=missing)
+    assert d.figure_shape_error_max is None
+    assert figure_shape_errors(figures, drawn, None) is None  # strokes of unknown figures
+    assert figure_shape_errors(figures, drawn, (0,)) is None  # not one figure a stroke
+
+
+def test_a_scripted_programs_reference_splits_into_its_figures_by_the_scripts_strokes():
+    from robotlib.pipeline.config import ImitationConfig
+    from robotlib.pipeline.demonstration import demonstration
+    from robotlib.pipeline.drawing import reference_drawing, script_strokes_per_figure
+
+    config = ImitationConfig(figure="circle,cross", from_rest=True)
+    counts = script_strokes_per_figure(config)
+    assert counts == (1, 2)
+    ref = reference_drawing(demonstration(config), counts)
+    assert ref.figures is not None and len(ref.figures) == 2
+    assert [int(np.isnan(f[:, 0]).any()) for f in ref.figures] == [0, 1]  # the cross's gap
+    finite = [f[np.isfinite(f[:, 0])] for f in ref.figures]
+    assert sum(len(f) for f in finite) == int(np.isfinite(ref.uv[:, 0]).sum())
+    assert reference_drawing(demonstration(config), (1, 1)).figures is None  # counts disagree

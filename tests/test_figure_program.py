@@ -255,6 +255,10 @@ def test_the_robot_redraws_a_program(tmp_path):
     # laid out as demonstrated: the circle to the right of the line on both sides
     assert d["robot_layout"]["figures"][1]["centre"][0] > 1.0
     assert d["layout"]["figures"][1]["centre"][0] > 1.0
+    # each figure measured on its own: the line and the circle each near their script's
+    errors = d["figure_shape_errors"]
+    assert len(errors) == 2 and all(e < 0.3 for e in errors), errors
+    assert d["figure_shape_error_max"] == max(errors)
 
 
 # -- evaluation --------------------------------------------------------------------------------

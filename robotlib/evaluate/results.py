@@ -78,6 +78,7 @@ METRICS: dict[str, tuple[str, ...]] = {
     "drawing_perceived_shape_error": ("drawing", "perceived_shape_error"),
     "drawing_plan_shape_error": ("drawing", "plan_shape_error"),
     "drawing_loop_shape_error": ("drawing", "loop_shape_error"),
+    "drawing_figure_shape_error_max": ("drawing", "figure_shape_error_max"),
     "drawing_closure": ("drawing", "closure"),
     "drawing_demo_closure": ("drawing", "demo_closure"),
     "drawing_inked_fraction": ("drawing", "inked_fraction"),

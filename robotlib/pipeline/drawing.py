@@ -24,7 +24,7 @@ from robotlib.backends.world import BoardPose, PenTrace, runs
 from robotlib.common.errors import BadInput
 from robotlib.gesture import FigureName, pen_down_strokes, recognise_strokes
 from robotlib.gesture.program import InkProgram, read_ink_program, read_program
-from robotlib.motion.figures import figure_truth
+from robotlib.motion.figures import figure_truth, figure_waypoints
 from robotlib.motion.program import parse_program
 from robotlib.pipeline.config import ImitationConfig
 from robotlib.pipeline.demonstration import Demonstration
@@ -244,6 +244,19 @@ class Drawing:
     true_program: list[dict[str, object]] | None = None
     # for each of `robot_strokes`, the program's figure it was drawn in (None: no program)
     robot_stroke_figures: tuple[int, ...] | None = None
+    # each demonstrated figure's shape error against the robot's ink of that figure
+    # (`figure_shape_errors`): the figures' own shapes, wherever the layout put them; None
+    # for a figure the robot left no ink of
+    figure_shape_errors: tuple[float | None, ...] | None = None
+
+    @property
+    def figure_shape_error_max(self) -> float | None:
+        """The worst figure's shape error; None without per-figure errors or when the robot
+        left no ink of some figure."""
+        e = self.figure_shape_errors
+        if not e or any(x is None for x in e):
+            return None
+        return max(x for x in e if x is not None)
 
     @property
     def demo_class(self) -> str | None:
@@ -388,37 +401,84 @@ def shape_error_or_none(path_a: ArrayLike | None, path_b: ArrayLike | None) -> f
         return None
 
 
-def reference_drawing(demo: Demonstration) -> tuple[NDArray[np.float64] | None, str | None]:
+@dataclass(frozen=True, eq=False)
+class Reference:
+    """The demonstrated drawing the robot's is compared with (`reference_drawing`): ``uv``
+    (K, 2), NaN rows between its pen-down strokes, or None without ground truth; what it is
+    (``description``); and ``figures``, the same drawing split into its figures in the order
+    drawn (each joined like ``uv``), or None where it cannot be split."""
+
+    uv: NDArray[np.float64] | None
+    description: str | None
+    figures: tuple[NDArray[np.float64], ...] | None = None
+
+
+def reference_drawing(demo: Demonstration, strokes_per_figure: tuple[int, ...] | None = None
+                      ) -> Reference:
     """The demonstrated drawing the robot's is compared with, on the demonstrator's board or
     drawing plane, and what it is: a script's drawing frames (its truth), or the drawing part
     read from a recording's true hand path (`robotlib.gesture`); None without ground truth.
-    NaN rows separate its pen-down strokes: a cross's pen-up move is not part of the drawing."""
+    NaN rows separate its pen-down strokes: a cross's pen-up move is not part of the drawing.
+
+    Its figures: a recording's are the figures read from its true hand path; a script's are
+    its drawing strokes taken in order, ``strokes_per_figure`` of them for each figure (the
+    script's own: `robotlib.motion.figures.figure_waypoints`), when the counts agree."""
     if not demo.has_truth:
-        return None, None
+        return Reference(None, None)
     if demo.scripted:
+        what = "the script's drawing frames"
         frames = np.flatnonzero(demo.drawing)
         if not frames.size:
-            return board_uv(demo.wrist_body_m[demo.drawing]), "the script's drawing frames"
+            return Reference(board_uv(demo.wrist_body_m[demo.drawing]), what)
         span = slice(frames[0], frames[-1] + 1)
         uv = board_uv(demo.wrist_body_m[span])
         uv[~demo.drawing[span]] = np.nan
-        return uv, "the script's drawing frames"
+        return Reference(uv, what, _split_strokes(_strokes_of(uv), strokes_per_figure))
     path = demo.wrist_body_m.copy()
     path[~demo.performed] = np.nan
     try:
         program = read_program(path, demo.in_air)
     except BadInput:
-        return board_uv(demo.wrist_body_m[demo.performed]), "every performed frame (no " \
-            "drawing part could be read from the true hand path)"
+        return Reference(board_uv(demo.wrist_body_m[demo.performed]), "every performed "
+                         "frame (no drawing part could be read from the true hand path)")
+    figures = tuple(joined(f) for f in program.strokes(False))
     if len(program.readings) > 1:
         parts = ", ".join(f"{r.part.first}-{r.part.last}" for r in program.readings)
-        return joined(tuple(s for f in program.strokes(False) for s in f)), (
+        return Reference(joined(tuple(s for f in program.strokes(False) for s in f)), (
             f"the drawing parts read from the true hand path (frames {parts}, pen-down "
-            "strokes), each on its fitted plane, laid out on the first one's")
+            "strokes), each on its fitted plane, laid out on the first one's"), figures)
     part = program.readings[0].part
-    return joined(pen_down_strokes(program.readings[0])), (
+    return Reference(joined(pen_down_strokes(program.readings[0])), (
         f"the drawing part read from the true hand path (frames {part.first}-{part.last}, "
-        f"pen-down strokes) on its fitted plane")
+        f"pen-down strokes) on its fitted plane"), figures)
+
+
+def _split_strokes(strokes: list[NDArray[np.float64]], counts: tuple[int, ...] | None
+                   ) -> tuple[NDArray[np.float64], ...] | None:
+    """Strokes taken in order, ``counts[k]`` of them joined for figure k; None when the
+    counts do not add up to the strokes."""
+    if counts is None or sum(counts) != len(strokes) or min(counts, default=0) < 1:
+        return None
+    ends = np.cumsum((0, *counts))
+    return tuple(joined(tuple(strokes[a:b])) for a, b in zip(ends[:-1], ends[1:], strict=True))
+
+
+def figure_shape_errors(figures: tuple[NDArray[np.float64], ...] | None,
+                        strokes: tuple[NDArray[np.float64], ...],
+                        stroke_figures: tuple[int, ...] | None
+                        ) -> tuple[float | None, ...] | None:
+    """Each demonstrated figure's `shape_error` against the robot's strokes drawn in it (each
+    at the ink's resolution, `drawn_path`): the figures' own shapes, wherever the layout put
+    them and at whatever scale. None for a figure the robot drew no stroke of (or a single
+    point); None altogether without figures or without each stroke's figure."""
+    if figures is None or stroke_figures is None or len(stroke_figures) != len(strokes):
+        return None
+    out: list[float | None] = []
+    for k, reference in enumerate(figures):
+        own = tuple(s for s, f in zip(strokes, stroke_figures, strict=True) if f == k)
+        out.append(shape_error_or_none(reference, drawn_path(own, np.zeros((0, 2))))
+                   if own else None)
+    return tuple(out)
 
 
 def ink_figure(strokes: tuple[NDArray[np.float64], ...]) -> dict[str, object] | None:
@@ -451,6 +511,15 @@ def true_program(config: ImitationConfig) -> list[dict[str, object]] | None:
         return None
     return [{"kind": k, "direction": d, "corners": c}
             for k, d, c in parse_program(config.figure, from_rest=config.from_rest).truth()]
+
+
+def script_strokes_per_figure(config: ImitationConfig) -> tuple[int, ...] | None:
+    """A scripted demonstration's strokes per figure, in order (a cross draws two, every other
+    figure one: `figure_waypoints`); None for a recording."""
+    if config.figure is None or config.motion_path is not None:
+        return None
+    return tuple(len(figure_waypoints(spec))
+                 for spec in parse_program(config.figure, from_rest=config.from_rest).specs)
 
 
 def true_figure(demo: Demonstration, config: ImitationConfig) -> dict[str, object] | None:

@@ -22,11 +22,13 @@ from robotlib.pipeline.drawing import (
     Drawing,
     compare,
     drawn_path,
+    figure_shape_errors,
     ink_program,
     joined,
     no_ink_reason,
     reference_drawing,
     robot_drawing,
+    script_strokes_per_figure,
     shape_error_or_none,
     true_figure,
     true_program,
@@ -61,7 +63,8 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     can_draw = BACKENDS[config.backend].can_draw
     path, strokes, planned, source, pen = robot_drawing(
         rep.execution.pen, rep.board, rep.pen_m, planned_m, pressing, can_draw)
-    demo_uv, reference = reference_drawing(watched.demo)
+    ref = reference_drawing(watched.demo, script_strokes_per_figure(config))
+    demo_uv = ref.uv
     drawing = compare(demo_uv, path, strokes, planned, source, pen,
                       no_ink_reason(rep.execution.pen) if can_draw else None)
     program = None
@@ -78,6 +81,8 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
     drawn_in = None if plan is None else strokes_drawn_in(rep, plan, can_draw)
     ink = None if drawing.no_drawing_reason is not None else ink_program(
         drawing.robot_strokes or (drawing.robot_uv,), drawn_in)
+    stroke_figures = (tuple(drawn_in) if drawn_in is not None
+                      and len(drawn_in) == len(drawing.robot_strokes) else None)
     return replace(drawing, level=config.level,
                    drawn_from=JOINTS if plan is None else plan.drawn_from,
                    demo_figure=None if reading is None else reading.figure.as_dict(),
@@ -87,13 +92,13 @@ def draw(watched: Watched, rep: Reproduction, config: ImitationConfig) -> Drawin
                    robot_program=None if ink is None else ink.program.as_json(),
                    robot_program_text=None if ink is None else ink.program.text,
                    robot_layout=None if ink is None else ink.layout.as_dict(),
-                   robot_stroke_figures=(tuple(drawn_in) if drawn_in is not None
-                                         and len(drawn_in) == len(drawing.robot_strokes)
-                                         else None),
+                   robot_stroke_figures=stroke_figures,
+                   figure_shape_errors=figure_shape_errors(ref.figures, drawing.robot_strokes,
+                                                           stroke_figures),
                    true_program=true_program(config),
                    perceived_shape_error=shape_error_or_none(demo_uv, perceived),
                    plan_shape_error=shape_error_or_none(planned, drawn_path(strokes, path)),
-                   true_figure=true_figure(watched.demo, config), reference=reference)
+                   true_figure=true_figure(watched.demo, config), reference=ref.description)
 
 
 def strokes_drawn_in(rep: Reproduction, plan: GoalPlan, can_draw: bool) -> list[int] | None:

@@ -195,7 +195,11 @@ class Metrics:
                         "shape_error": d.shape_error,
                         "perceived_shape_error": d.perceived_shape_error,
                         "plan_shape_error": d.plan_shape_error,
-                        "loop_shape_error": d.loop_shape_error, "demo_class": d.demo_class,
+                        "loop_shape_error": d.loop_shape_error,
+                        "figure_shape_errors": (None if d.figure_shape_errors is None
+                                                else list(d.figure_shape_errors)),
+                        "figure_shape_error_max": d.figure_shape_error_max,
+                        "demo_class": d.demo_class,
                         "robot_class": d.robot_class, "closure": d.closure,
                         "demo_closure": d.demo_closure, "inked_fraction": d.inked_fraction,
                         "source": d.source, "no_drawing_reason": d.no_drawing_reason,
