@@ -74,3 +74,21 @@ def test_the_command_exits_1_on_a_flagged_module_and_2_on_a_missing_one(
     assert constants_audit.main([str(tmp_path / "missing.py")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no such module" in err[0]
+
+
+def test_the_inventory_is_compared_with_an_earlier_one(tmp_path: Path, capsys) -> None:
+    old, new = tmp_path / "old", tmp_path / "new"
+    for root, text in ((old, "# a size\nA_M = 1.0\n# a count\nB = 2\n"),
+                       (new, "# a size\nA_M = 1.5\n# a new one\nC_REL = 0.1\n")):
+        root.mkdir()
+        (root / "m.py").write_text(text)
+    assert constants_audit.main(["m.py", "--json", "--root", str(old)]) == 0
+    inventory = tmp_path / "old.json"
+    inventory.write_text(capsys.readouterr().out)
+    assert constants_audit.main(["m.py", "--root", str(new), "--against", str(inventory)]) == 0
+    assert capsys.readouterr().out.splitlines() == [
+        "changed m.py:A_M: 1.0 -> 1.5", "added m.py:C_REL = 0.1", "removed m.py:B = 2"]
+    (tmp_path / "bad.json").write_text("[]")
+    assert constants_audit.main(["m.py", "--root", str(new), "--against",
+                                 str(tmp_path / "bad.json")]) == 2
+    assert "not an inventory" in capsys.readouterr().err

@@ -227,24 +227,50 @@ def problems(root: Path, modules: tuple[str, ...]) -> list[str]:
             + [f"{x.module}:{x.line} {x.function}: bare number {x.value}" for x in loose])
 
 
+def changes(old: dict[tuple[str, str], str], new: dict[tuple[str, str], str]) -> list[str]:
+    """The constants (module file, name) whose value changed, then those added and removed."""
+    return ([f"changed {m}:{n}: {old[(m, n)]} -> {new[(m, n)]}"
+             for m, n in sorted(old.keys() & new.keys()) if old[(m, n)] != new[(m, n)]]
+            + [f"added {m}:{n} = {new[(m, n)]}" for m, n in sorted(new.keys() - old.keys())]
+            + [f"removed {m}:{n} = {old[(m, n)]}" for m, n in sorted(old.keys() - new.keys())])
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("modules", nargs="*", help="module files (default: MODULES)")
     parser.add_argument("--json", action="store_true", help="print the inventory as JSON")
     parser.add_argument("--check", action="store_true",
                         help="exit 1 when a constant or a literal is flagged")
+    parser.add_argument("--root", type=Path, default=ROOT,
+                        help="the checkout whose modules are read (default: this one; another "
+                             "commit's, e.g. `git worktree add DIR REV`, to compare with "
+                             "--against)")
+    parser.add_argument("--against", type=Path, metavar="OLD.json",
+                        help="print the constants changed, added and removed since an earlier "
+                             "inventory (this tool's --json output)")
     args = parser.parse_args(argv)
+    root = args.root.resolve()
     modules = tuple(args.modules) or MODULES
     for rel in modules:
-        path = ROOT / rel if not Path(rel).is_absolute() else Path(rel)
+        path = root / rel if not Path(rel).is_absolute() else Path(rel)
         if not path.is_file():
             print(f"constants_audit: no such module {rel}", file=sys.stderr)
             return 2
     try:
-        found, loose = audit(ROOT, modules)
+        found, loose = audit(root, modules)
     except SyntaxError as e:
         print(f"constants_audit: {e.filename}:{e.lineno}: {e.msg}", file=sys.stderr)
         return 2
+    if args.against is not None:
+        try:
+            before = json.loads(args.against.read_text())["constants"]
+            old = {(Path(c["module"]).name, c["name"]): c["value"] for c in before}
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            print(f"constants_audit: {args.against}: not an inventory ({e})", file=sys.stderr)
+            return 2
+        for line in changes(old, {(Path(c.module).name, c.name): c.value for c in found}):
+            print(line)
+        return 0
     if args.json:
         print(json.dumps({"constants": [asdict(c) for c in found],
                           "literals": [asdict(x) for x in loose]}, indent=1))
@@ -254,7 +280,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{c.module}:{c.line} {c.name} = {c.value}{mark}\n    {c.comment or '-'}")
         for x in loose:
             print(f"{x.module}:{x.line} {x.function}: bare number {x.value}")
-    flagged = problems(ROOT, modules)
+    flagged = problems(root, modules)
     print(f"{len(found)} constants, {len(flagged)} flagged", file=sys.stderr)
     return 1 if args.check and flagged else 0
 
