@@ -80,27 +80,22 @@ def test_robot_ink_in_strokes():
     assert recognise_strokes([[[0, 0], [0.05, 0.0], [0.1, 0.0]]]).direction == "right"
 
 
-def _assert_clean_x(first, second, within_deg):
-    """The two drawn strokes are read as a cross whose clean X keeps each stroke's direction
-    (within ``within_deg``) and length (within 2 cm), the strokes crossing at their middles."""
-    f = recognise_strokes(densify((first, second), 0.01))
-    assert f.kind == "cross" and len(f.strokes) == 2
-    for clean, drawn in zip(f.strokes, (first, second), strict=True):
-        d_clean, d_drawn = clean[-1] - clean[0], drawn[1] - drawn[0]
-        assert np.dot(d_clean, d_drawn) / np.linalg.norm(d_clean) / np.linalg.norm(d_drawn) \
-            > np.cos(np.radians(within_deg))
-        assert abs(np.linalg.norm(d_clean) - np.linalg.norm(d_drawn)) < 0.02
-    middles = [(s[0] + s[-1]) / 2 for s in f.strokes]
-    np.testing.assert_allclose(middles[0], middles[1], atol=1e-9)
-
-
 @pytest.mark.parametrize("short_m", [0.0, 0.01])
 def test_two_strokes_crossing_near_their_middles_are_a_cross(short_m):
     # an X drawn off-centre, as people draw it (the 15 crosses of the shared clips cross
     # 0.23-0.68 of the way along each stroke), its second stroke stopping short of its end
     first = np.array([[-0.15, 0.2], [0.15, -0.2]])
     second = np.array([[0.12, 0.2], [-0.18 + short_m, -0.2]])
-    _assert_clean_x(first, second, within_deg=3)
+    f = recognise_strokes(densify((first, second), 0.01))
+    assert f.kind == "cross" and len(f.strokes) == 2
+    # the clean X: each stroke keeps its direction and length, and they cross at their middles
+    for clean, drawn in zip(f.strokes, (first, second), strict=True):
+        d_clean, d_drawn = clean[-1] - clean[0], drawn[1] - drawn[0]
+        assert np.dot(d_clean, d_drawn) / np.linalg.norm(d_clean) / np.linalg.norm(d_drawn) \
+            > np.cos(np.radians(3))
+        assert abs(np.linalg.norm(d_clean) - np.linalg.norm(d_drawn)) < 0.02
+    middles = [(s[0] + s[-1]) / 2 for s in f.strokes]
+    np.testing.assert_allclose(middles[0], middles[1], atol=1e-9)
 
 
 @pytest.mark.parametrize("offset_m", [0.0, 0.02])
@@ -109,9 +104,18 @@ def test_two_strokes_that_only_touch_are_a_cross(offset_m):
     apex = np.array([0.0, 0.3])
     first = np.array([apex, [-0.15, -0.1]])
     second = np.array([apex - [offset_m, 0.0], [0.15, -0.1]])
-    # within 10°: the strokes' ends, a tolerance from where they meet, are priced as arms of
-    # an X that is not bisected (`models._off_centre`)
-    _assert_clean_x(first, second, within_deg=10)
+    f = recognise_strokes(densify((first, second), 0.01))
+    assert f.kind == "cross" and len(f.strokes) == 2
+    # the clean X: each stroke keeps its direction and length, and they cross at their middles
+    for clean, drawn in zip(f.strokes, (first, second), strict=True):
+        d_clean, d_drawn = clean[-1] - clean[0], drawn[1] - drawn[0]
+        # within 10°: the strokes' ends, a tolerance from where they meet, are priced as
+        # arms of an X that is not bisected (`models._off_centre`)
+        assert np.dot(d_clean, d_drawn) / np.linalg.norm(d_clean) / np.linalg.norm(d_drawn) \
+            > np.cos(np.radians(10))
+        assert abs(np.linalg.norm(d_clean) - np.linalg.norm(d_drawn)) < 0.02
+    middles = [(s[0] + s[-1]) / 2 for s in f.strokes]
+    np.testing.assert_allclose(middles[0], middles[1], atol=1e-9)
 
 
 def test_a_tee_is_no_cross():
