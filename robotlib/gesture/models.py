@@ -619,9 +619,8 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
                 & (lift >= CLOSURE_FRACTION * longer))
         if not good.any():
             continue
-        with np.errstate(invalid="ignore"):  # parallel strokes' fractions: not `good`
-            off = _off_centre(t1, t2, n1, n2, m.tau)
-        cost = t.cost[a, i] + moves[i, j] + t.cost[j, b] + ctx.outside[a, b] + off
+        cost = (t.cost[a, i] + moves[i, j] + t.cost[j, b] + ctx.outside[a, b]
+                + _off_centre(t1, t2, n1, n2, m.tau))
         cost = np.where(good, cost, np.inf)
         k = int(np.argmin(cost))
         if np.isfinite(cost[k]) and (best is None or cost[k] < best[0]):
