@@ -63,9 +63,7 @@ PARAM_PRICE_TAUS = 1.0
 # people draw meets at the top like a caret); and the pen-up move is a move, not a corner: the
 # second stroke starts at least `CLOSURE_FRACTION` of the longer stroke from where the first
 # ended (an L or a V drawn in one go turns a corner there). Among the figures only the cross has
-# two strokes with the pen lifted between them. The cross the robot draws bisects its strokes
-# (`_off_centre`): strokes that cross far from their middles pay for it, so that a triangle
-# whose last side overshoots its first corner is no X of its first and last sides.
+# two strokes with the pen lifted between them.
 CROSS_MIN_ANGLE_DEG = 30.0  # and not nearly parallel
 # Closed or open: a figure is closed when it ends nearer its start than this fraction of its
 # longest stroke or side. An X of two strokes crossing at their middles at 90° ends 0.7 stroke
@@ -556,30 +554,6 @@ def boundary_span(ctx: Context, found: Sequence[Hypothesis]) -> Hypothesis | Non
     return replace(best, span=(float(first), float(last)))
 
 
-def _crossing(p1: NDArray[np.float64], d1: NDArray[np.float64], p2: NDArray[np.float64],
-              d2: NDArray[np.float64]) -> tuple[float, float]:
-    """Where two strokes' lines cross, as fractions of each stroke (p + t d)."""
-    den = d1[0] * d2[1] - d1[1] * d2[0]
-    r = p2 - p1
-    return (float((r[0] * d2[1] - r[1] * d2[0]) / den),
-            float((r[0] * d1[1] - r[1] * d1[0]) / den))
-
-
-def _off_centre(t1: NDArray[np.float64], t2: NDArray[np.float64], n1: NDArray[np.float64],
-                n2: NDArray[np.float64], tau: float) -> NDArray[np.float64]:
-    """What a cross's strokes cost for not crossing at their middles, metres: the cross the
-    robot draws is two diagonals of a box, which bisect each other at one arm's length
-    (`robotlib.motion.figures`). Each of the four arms from the crossing (fractions ``t1``,
-    ``t2`` of strokes ``n1``, ``n2`` long) longer than that length is path the cross does not
-    explain, each shorter one is cross the path does not cover: either costs its length
-    beyond one tolerance, as a polygon's or a circle's does. The arm length is the one that
-    costs least (the median of the four)."""
-    arms = np.sort(np.stack([t1 * n1, (1.0 - t1) * n1, t2 * n2, (1.0 - t2) * n2], axis=-1),
-                   axis=-1)
-    arm = 0.5 * (arms[..., 1] + arms[..., 2])
-    return np.sum(np.maximum(np.abs(arms - arm[..., None]) - tau, 0.0), axis=-1)
-
-
 def fit_cross(ctx: Context) -> Hypothesis | None:
     """The cheapest pair of strokes that meet (each straight, or bowed no more than an arm's
     swing, like a line), joined by a pen-up move."""
@@ -619,8 +593,7 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
                 & (lift >= CLOSURE_FRACTION * longer))
         if not good.any():
             continue
-        cost = (t.cost[a, i] + moves[i, j] + t.cost[j, b] + ctx.outside[a, b]
-                + _off_centre(t1, t2, n1, n2, m.tau))
+        cost = t.cost[a, i] + moves[i, j] + t.cost[j, b] + ctx.outside[a, b]
         cost = np.where(good, cost, np.inf)
         k = int(np.argmin(cost))
         if np.isfinite(cost[k]) and (best is None or cost[k] < best[0]):
@@ -628,13 +601,8 @@ def fit_cross(ctx: Context) -> Hypothesis | None:
     if best is None:
         return None
     _, a, i_, j_, b = best
-    p1, e1, p2, e2 = t.start[a, i_], t.end[a, i_], t.start[j_, b], t.end[j_, b]
-    t1_, t2_ = _crossing(p1, e1 - p1, p2, e2 - p2)
-    off = float(_off_centre(np.array([t1_]), np.array([t2_]),
-                            np.array([np.linalg.norm(e1 - p1)]),
-                            np.array([np.linalg.norm(e2 - p2)]), m.tau)[0])
     fig_resid = float(t.cost[a, i_] + moves[i_, j_] + t.cost[j_, b])
-    fig = fig_resid + off + CROSS_PARAMS * ctx.price
+    fig = fig_resid + CROSS_PARAMS * ctx.price
     geometry = CrossFit(np.stack([t.start[a, i_], t.end[a, i_]]),
                         np.stack([t.start[j_, b], t.end[j_, b]]))
     return Hypothesis("cross", None, None, a, b, float(ctx.outside[a, b] + fig), fig,
