@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from robotlib.arc_length import resample_by_arc_length
 from robotlib.backends.world import BoardPose, PenTrace, runs
 from robotlib.common.errors import BadInput
-from robotlib.gesture import FigureName, pen_down_strokes, recognise_strokes
+from robotlib.gesture import FigureName, recognise_strokes
 from robotlib.gesture.program import InkProgram, read_ink_program, read_program
 from robotlib.motion.figures import figure_truth, figure_waypoints
 from robotlib.motion.program import parse_program
@@ -441,14 +441,17 @@ def reference_drawing(demo: Demonstration, strokes_per_figure: tuple[int, ...] |
     except BadInput:
         return Reference(board_uv(demo.wrist_body_m[demo.performed]), "every performed "
                          "frame (no drawing part could be read from the true hand path)")
-    figures = tuple(joined(f) for f in program.strokes(False))
+    # each figure's pen-down strokes (a single figure's are its reading's, unmoved)
+    strokes = program.strokes(False)
+    uv = joined(tuple(s for f in strokes for s in f))
+    figures = tuple(joined(f) for f in strokes)
     if len(program.readings) > 1:
         parts = ", ".join(f"{r.part.first}-{r.part.last}" for r in program.readings)
-        return Reference(joined(tuple(s for f in program.strokes(False) for s in f)), (
+        return Reference(uv, (
             f"the drawing parts read from the true hand path (frames {parts}, pen-down "
             "strokes), each on its fitted plane, laid out on the first one's"), figures)
     part = program.readings[0].part
-    return Reference(joined(pen_down_strokes(program.readings[0])), (
+    return Reference(uv, (
         f"the drawing part read from the true hand path (frames {part.first}-{part.last}, "
         f"pen-down strokes) on its fitted plane"), figures)
 
