@@ -138,19 +138,22 @@ def test_plotting_does_not_touch_matplotlib_at_import():
 # What the method achieves on the 111 clips of s1 to s4 (15 fps, the world frame, the default),
 # per action: correct clips of the clips. These are regression floors (`python -m
 # robotlib.gesture.evaluate [--noise 2.5 --seed S]`; at 2.5 deg the lower of seeds 0 and 1);
-# without noise the misses are a3_s1_t3, a3_s3_t2 (waves) and a11_s4_t1 (a triangle read as a
-# cross). a11_s4_t3, whose hand overshoots a corner and comes back, is a triangle since its
-# hook turns the way the path came into the corner and a polygon may close drawn through its
-# closing corner; a1_s4_t3 and a1_s4_t4, swipes whose return is as long as them, are swipes
-# left since a stroke is searched at the depth of the part found, and a stroke may be retraced
-# by a return lower than it. Measured with both: a1 16, a11 15 without noise; at 2.5 deg a1 13
+# without noise the misses are a3_s1_t3 and a3_s3_t2 (waves read as `other`). a11_s4_t1, whose
+# bottom-left corner lies 12 cm behind the plane, is a triangle since a polygon may lie on the
+# sphere of the arm's swing (`pieces.sphere_depth`; a11 15 -> 16 without noise, 13 -> 14 and
+# 14 -> 15 at 2.5 deg with seeds 0 and 1, every other count as before). a11_s4_t3, whose
+# hand overshoots a corner and comes back, is a triangle since its hook turns the way the path
+# came into the corner and a polygon may close drawn through its closing corner; a1_s4_t3
+# and a1_s4_t4, swipes whose return is as long as them, are swipes left since a stroke is
+# searched at the depth of the part found, and a stroke may be retraced by a return lower
+# than it. Measured with both: a1 16, a11 15 without noise; at 2.5 deg a1 13
 # and 15, a2 16 and 16, a9 15 and 16, a11 13 and 14 (seeds 0 and 1), the rest as below (the
 # searched depth alone: a1 12 and 13, a2 16 and 15, a11 12 and 13). The targets of 90% per
 # action are checked below.
 CLIPS = 111
 ACHIEVED = {
-    0.0: {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 15},
-    2.5: {"a1": 13, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 13},
+    0.0: {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 16},
+    2.5: {"a1": 13, "a2": 16, "a3": 15, "a8": 15, "a9": 15, "a10": 16, "a11": 14},
 }
 TARGET = 0.9
 
@@ -190,7 +193,10 @@ def test_all_clips_meet_the_targets_in_the_body_frame():
 # in the world frame (the default): regression floors, measured (`python -m
 # robotlib.gesture.evaluate --phases 8`). a11_s2_t3, whose left side bends, reads as a square
 # at phase 4/8 (and at 5/8 until a hook at a corner turned the way the path came into it).
-ACHIEVED_OVER_PHASES = {"a1": 64, "a2": 64, "a3": 63, "a8": 56, "a9": 64, "a10": 64, "a11": 63}
+# Since a polygon may lie on the sphere of the arm's swing, a8_s1_t3 at 1/8 (a cross of 7
+# points) reads as a square (a8 56 -> 55); over all 111 clips at 8 phases that change read
+# a11 111 -> 123 of 128 and a8 120 -> 119, every other action as before.
+ACHIEVED_OVER_PHASES = {"a1": 64, "a2": 64, "a3": 63, "a8": 55, "a9": 64, "a10": 64, "a11": 63}
 
 
 @pytest.mark.slow
@@ -209,9 +215,12 @@ def test_all_clips_over_sampling_phases_do_no_worse_than_measured(capsys):
 # 62, a8 55 -> 54 and a11 57 -> 56; a hook at a corner read the way the path came into it, and
 # a stroke's wind-up or return, moved a1 51 -> 53, a8 54 -> 55 and a11 56 -> 62; with a stroke
 # searched at the depth of the part found and a closing corner's tails measured to where its
-# strokes end as well, a1 57, a8 56, a11 63.
+# strokes end as well, a1 57, a8 56, a11 63; with a polygon on the sphere of the arm's swing,
+# a11 62 (a11_s2_t3 at 6/8 a square). Over all 111 clips at 8 phases in the body frame that
+# change read a11 105 -> 115 of 128 and a1 79 -> 70 (s4's swipes, whose rise, swipe and
+# return close on the sphere as triangles: README), every other action as before.
 ACHIEVED_OVER_PHASES_BODY = {"a1": 57, "a2": 64, "a3": 62, "a8": 56, "a9": 64, "a10": 63,
-                             "a11": 63}
+                             "a11": 62}
 
 
 @pytest.mark.slow

@@ -168,13 +168,14 @@ def test_bad_strokes_and_kinds():
         recognise_path(figure_path(FigureSpec("circle")), kinds=("spiral",))
 
 
-def _polygon_context(points, tau=0.02):
+def _polygon_context(points, tau=0.02, depth=None, swing_radius_m=None, drawn=None):
     from robotlib.gesture import models
     from robotlib.gesture.pieces import PathMeasure, piece_tables
 
     q = np.asarray(points, dtype=float)
-    m = PathMeasure(q, np.zeros(len(q)), np.linalg.norm(np.diff(q, axis=0), axis=1), tau,
-                    2 * tau)
+    d = np.zeros(len(q)) if depth is None else np.asarray(depth, dtype=float)
+    step = np.linalg.norm(np.diff(np.column_stack([q, d]), axis=0), axis=1)
+    m = PathMeasure(q, d, step, tau, 2 * tau, swing_radius_m, drawn)
     return models.make_context(m, piece_tables(m), np.zeros((len(q), len(q))))
 
 
@@ -199,6 +200,45 @@ def test_a_corner_that_hardly_turns_is_a_bent_side_not_a_corner():
     # a real square's corners turn by 90 degrees and stand
     square = _sides((0, 0), (0.4, 0), (0.4, 0.4), (0, 0.4), (0, 0))
     assert polygon_cost(_polygon_context(square), [0, 8, 16, 24, 32], False) is not None
+
+
+def test_a_polygon_drawn_in_the_air_may_lie_on_the_sphere_of_the_arms_swing():
+    # drawn with the arm outstretched, the hand moves on a sphere about the shoulder: the
+    # corners further from the sphere's nearest point come back towards the body
+    # (`pieces.sphere_depth`); a11_s4_t1's bottom-left corner lies 12 cm behind the plane
+    from robotlib.gesture.models import polygon_cost
+
+    radius, per_side, tau = 0.55, 8, 0.02
+    a, b, c = (0.0, 0.5), (-0.43, -0.25), (0.43, -0.25)
+    path = _sides(a, b, c, a, per_side=per_side)
+    foot = np.array([0.15, 0.1])  # the shoulder's foot on the plane, off the centre
+    depth = 0.05 - np.sum((path - foot) ** 2, axis=1) / (2 * radius)
+    assert depth.min() < -4 * tau  # a corner lies two depth tolerances behind the plane
+    breaks = [0, per_side, 2 * per_side, 3 * per_side]
+    flat = polygon_cost(_polygon_context(path, tau, depth), breaks, False)
+    swung = polygon_cost(_polygon_context(path, tau, depth, radius), breaks, False)
+    assert flat is not None and swung is not None
+    perimeter = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    assert swung[0] < 1e-6 * perimeter  # the sphere explains its own corners
+    assert flat[0] > 0.1 * perimeter  # judged flat, they are unexplained
+    # the sphere holds where the hand draws, in front: not for a hand at rest or held out
+    front = np.ones(len(path), dtype=bool)
+    front[2 * per_side:] = False  # the last side and corner, as if the arm hung there
+    partly = polygon_cost(_polygon_context(path, tau, depth, radius, front), breaks, False)
+    assert partly is not None and swung[0] < partly[0] < flat[0]
+    at_rest = np.zeros(len(path), dtype=bool)
+    rest = polygon_cost(_polygon_context(path, tau, depth, radius, at_rest), breaks, False)
+    assert rest is not None and rest[0] == pytest.approx(flat[0], rel=1e-12)
+    # the sphere is an alternative, never a charge: the figure lies on the plane or on the
+    # sphere, whichever explains it better, and no polygon costs more with it
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        pts = path + rng.normal(0.0, 0.01, path.shape)
+        d = depth + rng.normal(0.0, 0.03, depth.shape)
+        flat = polygon_cost(_polygon_context(pts, tau, d), breaks, False)
+        swung = polygon_cost(_polygon_context(pts, tau, d, radius), breaks, False)
+        assert flat is not None and swung is not None
+        assert swung[0] <= flat[0] + 1e-12
 
 
 def test_the_closing_corner_may_be_drawn_through_as_far_as_the_closure_allows():

@@ -292,13 +292,16 @@ def test_a_swipe_starts_and_ends_where_its_near_splits_put_it():
 
 
 @needs_utd
-@pytest.mark.parametrize("clip", ["a11_s4_t2", "a11_s3_t3", "a11_s4_t3"])
+@pytest.mark.parametrize("clip", ["a11_s4_t2", "a11_s3_t3", "a11_s4_t3", "a11_s4_t1"])
 def test_triangles_of_a_turned_plane_and_a_bent_side_are_triangles(clip):
     # a11_s4_t2's left corner lies 10-17 cm nearer the body than its right side (searched in
     # the frontal plane it was a cross); a11_s3_t3's base is bent (it was a square);
     # a11_s4_t3's hand overshoots its bottom-left corner and comes back along the base (the
     # hook's turn was counted clockwise in the tilted plane: the triangle turned by 0.14 turns,
-    # too little to be closed, and it was a cross)
+    # too little to be closed, and it was a cross); a11_s4_t1's last side crosses its first a
+    # third of the way down, and its bottom-left corner lies 12 cm behind the plane, where the
+    # sphere of the arm's swing brings it (judged flat it was a cross, whose strokes were
+    # allowed their swing)
     motion = load_motion(UTD / f"{clip}.trc", fps=15.0, frame="world",
                          segments_m=(0.30, 0.27))
     figure = read_gesture(hand_path(motion.upper, motion.lower, (0.30, 0.27)), in_air=True).figure

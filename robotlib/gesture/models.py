@@ -17,7 +17,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robotlib.gesture.ellipse import Ellipse, fit_ellipse
-from robotlib.gesture.pieces import PathMeasure, PieceTables, chain_breaks, chain_costs, turning
+from robotlib.gesture.pieces import (
+    PathMeasure,
+    PieceTables,
+    chain_breaks,
+    chain_costs,
+    sphere_depth,
+    turning,
+)
 from robotlib.gesture.reach import REACH_PRICE, move_cost
 from robotlib.gesture.records import (
     LINE_DIRECTIONS,
@@ -409,7 +416,9 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
 
     Corners are the intersections of consecutive sides' lines (the last side meets the first);
     with ``merge_ends`` the first and last pieces are one side (drawing started mid-side). Each
-    point is charged its distance to its own side (a side may overshoot its corners by one
+    point is charged its distance to its own side, and its depth from the plane or, drawn in
+    the air, from the sphere of the arm's swing through the figure if that explains it better
+    (`pieces.sphere_depth`) (a side may overshoot its corners by one
     tolerance, and at the corner where the drawing closes, the first side may start and the last
     end as far beyond it as the closure allows, `CLOSURE_FRACTION` of the longest side: a hand
     draws through the corner it closes on, and the closure rule already grants that the path may
@@ -469,8 +478,10 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
         near = a + np.clip(t, lo, hi)[:, None] * (b - a)
         resid[g - first] = np.minimum(resid[g - first], np.linalg.norm(q[g] - near, axis=1))
         travel += float(np.sum(np.abs(np.diff(t)))) * length
-    rho = m.rho(resid, slice(first, last + 1))
-    cost, _ = m.path_cost(rho, first)
+    points = slice(first, last + 1)
+    flat, _ = m.path_cost(m.rho(resid, points), first)  # on the plane, or on the sphere
+    swung, _ = m.path_cost(m.rho(resid, points, sphere_depth(m, first, last)), first)
+    cost = min(flat, swung)
     return cost + uncovered + max(travel - perimeter - 2 * m.tau * k, 0.0), v
 
 

@@ -35,6 +35,9 @@ class PathMeasure:
     swing_radius_m : for a hand path, the radius of the hand's swing about the shoulder: a
         straight stroke may bow back out of the plane as a swing of that radius does (None:
         strokes lie in the plane, as a board's do).
+    drawn : (N,) for a hand path, the points where the hand draws, in front of the body
+        (`segment.where_drawn`): a figure may lie on the sphere of its swing there
+        (`sphere_depth`); None: everywhere.
     """
 
     q: NDArray[np.float64]
@@ -43,6 +46,7 @@ class PathMeasure:
     tau: float
     tau_depth: float
     swing_radius_m: float | None = None
+    drawn: NDArray[np.bool_] | None = None
 
     @property
     def n(self) -> int:
@@ -53,11 +57,12 @@ class PathMeasure:
         """(N - 1,) in-plane step lengths, metres."""
         return np.linalg.norm(np.diff(self.q, axis=0), axis=1)
 
-    def rho(self, residual_m: NDArray[np.float64], index: slice | NDArray[np.intp]
-            ) -> NDArray[np.float64]:
-        """Robust residual (0..1) of points ``index`` at in-plane distances ``residual_m``."""
-        return np.minimum((residual_m / self.tau) ** 2
-                          + (self.depth[index] / self.tau_depth) ** 2, 1.0)
+    def rho(self, residual_m: NDArray[np.float64], index: slice | NDArray[np.intp],
+            depth_m: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+        """Robust residual (0..1) of points ``index`` at in-plane distances ``residual_m`` and
+        out of the plane by ``depth_m`` (default: their distances from the plane)."""
+        depth = self.depth[index] if depth_m is None else depth_m
+        return np.minimum((residual_m / self.tau) ** 2 + (depth / self.tau_depth) ** 2, 1.0)
 
     def path_cost(self, rho: NDArray[np.float64], first: int) -> tuple[float, float]:
         """(cost, explained in-plane length) of the steps first.. of points with ``rho``."""
@@ -193,6 +198,36 @@ def _swing_depth(m: PathMeasure, s: NDArray[np.float64], s_mid: NDArray[np.float
     middle = np.clip(np.where(inside, on_swing, 0.0).sum(axis=1) / count,
                      -m.tau_depth, m.tau_depth)
     return np.minimum(np.abs(d), np.abs(on_swing - middle[:, None]))
+
+
+def sphere_depth(m: PathMeasure, first: int, last: int) -> NDArray[np.float64]:
+    """(last - first + 1,) out-of-plane distance of points first..last from the sphere of the
+    hand's swing through them (a figure drawn in the air): where the hand does not draw
+    (``drawn``), and without a swing radius, their distances from the plane.
+
+    A hand drawing with its arm outstretched moves on a sphere about the shoulder (radius
+    ``swing_radius_m``): points further from the sphere's nearest point q0 to the plane come
+    back towards the body by the sagitta |q - q0|^2 / (2 R). q0 and the sphere's depth are
+    fitted to the points where the hand draws (least squares on depth + |q|^2 / (2 R), linear
+    in q; each point weighted by the path length it stands for): as a plane has, a sphere of
+    known radius has three parameters. One sphere explains every part of the figure alike,
+    whatever its strokes (a polygon's corner belongs to two sides: a stroke's own swing,
+    `swing_depth`, would bend each side its own way). A circle drawn so lies in a plane
+    already. The hand at rest or rising to draw is on the sphere too, but not in front of the
+    body (`segment.where_drawn`): those points are measured from the plane, else a swipe from
+    rest and back to it closes on the sphere as a triangle. Fewer than four points where the
+    hand draws fit no sphere.
+    """
+    d = m.depth[first:last + 1]
+    drawn = np.ones(len(d), dtype=bool) if m.drawn is None else m.drawn[first:last + 1]
+    if m.swing_radius_m is None or np.count_nonzero(drawn) < 4:
+        return np.abs(d)
+    q = m.q[first:last + 1]
+    sag = np.sum(q**2, axis=1) / (2.0 * m.swing_radius_m)
+    basis = np.column_stack([np.ones(len(q)), q])
+    w = np.sqrt(point_weights(q)) * drawn
+    coef, *_ = np.linalg.lstsq(basis * w[:, None], (d + sag) * w, rcond=None)
+    return np.where(drawn, np.abs(d + sag - basis @ coef), np.abs(d))
 
 
 def _rho(m: PathMeasure, r: NDArray[np.float64], i: int,

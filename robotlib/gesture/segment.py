@@ -134,13 +134,14 @@ def _search(points: NDArray[np.float64], arc: NDArray[np.float64], plane: Drawin
     n_all = len(points)
     q = plane.project(points[index])
     tau, tau_d = models.tolerances(size_m, jitter)
-    m = PathMeasure(q, plane.depth(points[index]), np.diff(arc[index]), tau, tau_d, swing_m)
+    drawn = where_drawn(points)
+    m = PathMeasure(q, plane.depth(points[index]), np.diff(arc[index]), tau, tau_d, swing_m,
+                    drawn[index])
     tables = piece_tables(m, models.MAX_STROKE_TURN_RAD, models.param_price(tau))
     sphere = sphere_arc_length(points)
     approach = reach_cost(points, arc, np.zeros_like(index), index, sphere_length_m=sphere)
     retreat = reach_cost(points, arc, index, np.full_like(index, n_all - 1),
                          sphere_length_m=sphere)
-    drawn = where_drawn(points)
     if drawn[0]:  # the path starts in the drawing: it has no approach
         approach = np.where(index > 0, np.inf, approach)
     if drawn[-1]:  # it ends in the drawing: no retreat
