@@ -19,6 +19,9 @@ from numpy.typing import NDArray
 # this determinant, as for points on a line.
 _TINY_M = 1e-9
 _SINGULAR_DET = 1e-15
+# A sphere of known radius through a figure has three parameters (where its nearest point to
+# the plane lies, and how deep): it is fitted to more points than that (`sphere_depth`).
+SPHERE_PARAMS = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -215,12 +218,12 @@ def sphere_depth(m: PathMeasure, first: int, last: int) -> NDArray[np.float64]:
     `swing_depth`, would bend each side its own way). A circle drawn so lies in a plane
     already. The hand at rest or rising to draw is on the sphere too, but not in front of the
     body (`segment.where_drawn`): those points are measured from the plane, else a swipe from
-    rest and back to it closes on the sphere as a triangle. Fewer than four points where the
-    hand draws fit no sphere.
+    rest and back to it closes on the sphere as a triangle. No more points where the hand draws
+    than the sphere has parameters (`SPHERE_PARAMS`) fit no sphere.
     """
     d = m.depth[first:last + 1]
     drawn = np.ones(len(d), dtype=bool) if m.drawn is None else m.drawn[first:last + 1]
-    if m.swing_radius_m is None or np.count_nonzero(drawn) < 4:
+    if m.swing_radius_m is None or np.count_nonzero(drawn) <= SPHERE_PARAMS:
         return np.abs(d)
     q = m.q[first:last + 1]
     sag = np.sum(q**2, axis=1) / (2.0 * m.swing_radius_m)
