@@ -206,17 +206,16 @@ def test_the_camera_says_which_marker_it_lost(tmp_path):
     assert oracle["frames"]["markers_unseen"] == {"shoulder": 0, "elbow": 0, "wrist": 0}
 
 
-#: Clips the pipeline gets wrong at their defaults, as measured: a3_s1_t3 of the README's 55
-#: (subjects s1, s2); of subjects s3 and s4, the clips run so far (a1, a10, a11, a2_s3;
-#: a2_s4, a3, a8 and a9 of s3/s4 not yet run).
+#: Clips the pipeline gets wrong at their defaults, as measured on all 111 clips of s1 to s4
+#: (`robotlib evaluate --motions '../shared/data/mocap/utd_mhad/*.trc' --level path,figure
+#: --workers 2`, the figure level's cells; README, per subject): two waves read as `other`, and
+#: two clips whose perceived arm is off by more than this test's 5 deg bound, though their
+#: figures are read right.
 MISREAD = {
-    "a3_s1_t3": "a wave read as other (README: recognised in 54 of 55)",
-    "a1_s4_t3": "a swipe left read as other",
+    "a3_s1_t3": "a wave read as other",
+    "a3_s3_t2": "a wave read as other",
     "a1_s4_t4": "perception error 6.2 deg mean, over the 5 deg bound",
-    "a11_s3_t3": "a triangle read as a square",
-    "a11_s4_t1": "a triangle read as a cross",
-    "a11_s4_t2": "a triangle read as a cross",
-    "a11_s4_t3": "a triangle read as a cross",
+    "a8_s4_t4": "perception error 7.0 deg mean (the wrist hidden four frames), over the bound",
 }
 
 

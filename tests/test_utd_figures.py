@@ -38,20 +38,21 @@ needs_clips = pytest.mark.skipif(not UTD.is_dir(), reason=f"no shared clips at {
 ALL_CLIPS = "a*_s*_t*.trc"  # the 111 shared clips, s1 to s4
 #: The slow test's floors. Measured with `robotlib evaluate --motions
 #: '../shared/data/mocap/utd_mhad/*.trc' --level path,figure --workers 2` (222 cells, every one
-#: ok and inked; README, per subject): per action, clips whose demonstrated figure is
-#: recognised (the same at both levels), and whose robot's ink reads as the expected figure,
-#: per level.
+#: ok and inked; README, per subject), on the tree where a polygon may lie on the sphere of the
+#: arm's swing: per action, clips whose demonstrated figure is recognised (the same at both
+#: levels; the misses a3_s1_t3 and a3_s3_t2, waves read as `other`), and whose robot's ink
+#: reads as the expected figure, per level.
 CLIPS_PER_ACTION = {"a1": 16, "a2": 16, "a3": 16, "a8": 15, "a9": 16, "a10": 16, "a11": 16}
-MEASURED_DEMO = {"a1": 15, "a2": 16, "a3": 14, "a8": 14, "a9": 16, "a10": 16, "a11": 13}
-MEASURED_INK = {"path": {"a1": 15, "a2": 16, "a3": 15, "a8": 14, "a9": 16, "a10": 16, "a11": 15},
-                "figure": {"a1": 15, "a2": 16, "a3": 15, "a8": 14, "a9": 16, "a10": 16,
-                           "a11": 14}}
+MEASURED_DEMO = {"a1": 16, "a2": 16, "a3": 14, "a8": 15, "a9": 16, "a10": 16, "a11": 16}
+MEASURED_INK = {"path": {"a1": 16, "a2": 16, "a3": 15, "a8": 15, "a9": 16, "a10": 16, "a11": 16},
+                "figure": {"a1": 16, "a2": 16, "a3": 15, "a8": 15, "a9": 16, "a10": 16,
+                           "a11": 16}}
 #: Per subject, the same run: clips, demonstrations recognised, and the path level's shape error
 #: (median, p90; rounded up). The robot's ink was read right in every recognised one.
-MEASURED_SUBJECTS = {"s1": (27, 26, 0.077, 0.140), "s2": (28, 28, 0.086, 0.127),
-                     "s3": (28, 27, 0.087, 0.134), "s4": (28, 23, 0.107, 0.394)}
-#: The path level's shape error over the 111 cells, the same run (0.0853, 0.1459), rounded up.
-MEASURED_PATH_SHAPE = {"median": 0.086, "p90": 0.146}
+MEASURED_SUBJECTS = {"s1": (27, 26, 0.039, 0.114), "s2": (28, 28, 0.051, 0.113),
+                     "s3": (28, 27, 0.050, 0.124), "s4": (28, 28, 0.070, 0.177)}
+#: The path level's shape error over the 111 cells, the same run (0.0521, 0.1328), rounded up.
+MEASURED_PATH_SHAPE = {"median": 0.053, "p90": 0.133}
 CLIP_MARGIN = 1  # a per-action count may fall by one clip, a level's total by two
 SHAPE_MARGIN = 1.5  # a shape error may grow by half
 
