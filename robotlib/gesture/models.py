@@ -416,13 +416,13 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
 
     Corners are the intersections of consecutive sides' lines (the last side meets the first);
     with ``merge_ends`` the first and last pieces are one side (drawing started mid-side). Each
-    point is charged its distance to its own side, and its depth from the plane or, drawn in
-    the air, from the sphere of the arm's swing through the figure if that explains it better
-    (`pieces.sphere_depth`) (a side may overshoot its corners by one
+    point is charged its distance to its own side, and its depth from the plane or (drawn in
+    the air, `pieces.sphere_depth`) from the sphere of the arm's swing through the figure,
+    whichever explains the figure better. A side may overshoot its corners by one
     tolerance, and at the corner where the drawing closes, the first side may start and the last
     end as far beyond it as the closure allows, `CLOSURE_FRACTION` of the longest side: a hand
     draws through the corner it closes on, and the closure rule already grants that the path may
-    end that far from its start); each side not covered by its points, beyond one tolerance
+    end that far from its start). Each side not covered by its points, beyond one tolerance
     at each end (a rounded corner), costs its length. Returns (cost, corners (K, 2) in the
     order drawn) or None for a polygon that is not convex, has a corner that hardly turns
     (`MIN_CORNER_TURN_FRACTION`), or a path that is not closed (`CLOSURE_FRACTION`: its ends
@@ -479,9 +479,10 @@ def polygon_cost(ctx: Context, breaks: list[int], merge_ends: bool
         resid[g - first] = np.minimum(resid[g - first], np.linalg.norm(q[g] - near, axis=1))
         travel += float(np.sum(np.abs(np.diff(t)))) * length
     points = slice(first, last + 1)
-    flat, _ = m.path_cost(m.rho(resid, points), first)  # on the plane, or on the sphere
-    swung, _ = m.path_cost(m.rho(resid, points, sphere_depth(m, first, last)), first)
-    cost = min(flat, swung)
+    cost, _ = m.path_cost(m.rho(resid, points), first)  # on the plane, or on the sphere
+    on_sphere = sphere_depth(m, first, last)
+    if on_sphere is not None:
+        cost = min(cost, m.path_cost(m.rho(resid, points, on_sphere), first)[0])
     return cost + uncovered + max(travel - perimeter - 2 * m.tau * k, 0.0), v
 
 

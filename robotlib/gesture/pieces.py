@@ -161,7 +161,7 @@ def piece_tables(m: PathMeasure, max_arc_turn_rad: float = 0.0, arc_price_m: flo
         inside = k[None, :] <= j[:, None]  # point k belongs to piece (i, j)
         smax = np.max(np.where(inside, s, -np.inf), axis=1)
         smin = np.min(np.where(inside, s, np.inf), axis=1)
-        rho = _rho(m, r, i, _swing_depth(m, s, 0.5 * (smin + smax), inside, i))
+        rho = m.rho(r, slice(i, None), _swing_depth(m, s, 0.5 * (smin + smax), inside, i))
         rho_part = _residual_cost(m, rho, inside, i)
         line = rho_part + np.maximum(_travel(rho, inside, s) - (smax - smin), 0.0)
         best = line
@@ -203,10 +203,11 @@ def _swing_depth(m: PathMeasure, s: NDArray[np.float64], s_mid: NDArray[np.float
     return np.minimum(np.abs(d), np.abs(on_swing - middle[:, None]))
 
 
-def sphere_depth(m: PathMeasure, first: int, last: int) -> NDArray[np.float64]:
+def sphere_depth(m: PathMeasure, first: int, last: int) -> NDArray[np.float64] | None:
     """(last - first + 1,) out-of-plane distance of points first..last from the sphere of the
-    hand's swing through them (a figure drawn in the air): where the hand does not draw
-    (``drawn``), and without a swing radius, their distances from the plane.
+    hand's swing through them (a figure drawn in the air), and where the hand does not draw
+    (``drawn``) their distances from the plane; None without a swing radius (a board's
+    strokes) or where too few points are drawn for a sphere.
 
     A hand drawing with its arm outstretched moves on a sphere about the shoulder (radius
     ``swing_radius_m``): points further from the sphere's nearest point q0 to the plane come
@@ -224,21 +225,13 @@ def sphere_depth(m: PathMeasure, first: int, last: int) -> NDArray[np.float64]:
     d = m.depth[first:last + 1]
     drawn = np.ones(len(d), dtype=bool) if m.drawn is None else m.drawn[first:last + 1]
     if m.swing_radius_m is None or np.count_nonzero(drawn) <= SPHERE_PARAMS:
-        return np.abs(d)
+        return None
     q = m.q[first:last + 1]
     sag = np.sum(q**2, axis=1) / (2.0 * m.swing_radius_m)
     basis = np.column_stack([np.ones(len(q)), q])
     w = np.sqrt(point_weights(q)) * drawn
     coef, *_ = np.linalg.lstsq(basis * w[:, None], (d + sag) * w, rcond=None)
     return np.where(drawn, np.abs(d + sag - basis @ coef), np.abs(d))
-
-
-def _rho(m: PathMeasure, r: NDArray[np.float64], i: int,
-         depth: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
-    """Robust residuals (J, K) of points i.. at in-plane distances ``r`` from each piece, and
-    out of the plane by ``depth`` (J, K) (default: each point's distance from the plane)."""
-    d = m.depth[None, i:] if depth is None else depth
-    return np.minimum((r / m.tau) ** 2 + (d / m.tau_depth) ** 2, 1.0)
 
 
 def _residual_cost(m: PathMeasure, rho: NDArray[np.float64], inside: NDArray[np.bool_], i: int
@@ -280,7 +273,7 @@ def _arc_cost(m: PathMeasure, q: NDArray[np.float64], k: NDArray[np.intp], i: in
     ok &= r2 > 0
     dist = np.hypot(q[None, k, 0] - cx[:, None], q[None, k, 1] - cy[:, None])
     res = np.abs(dist - radius[:, None])
-    rho = _rho(m, res, i)
+    rho = m.rho(res, slice(i, None))
     c = _residual_cost(m, rho, inside, i)
     ang = np.arctan2(q[None, k, 1] - cy[:, None], q[None, k, 0] - cx[:, None])
     ref = np.arctan2(my - cy, mx - cx)
